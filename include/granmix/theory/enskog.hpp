@@ -1,0 +1,94 @@
+#pragma once
+/// \file enskog.hpp
+/// Revised Enskog theory of an s-species mixture of smooth inelastic hard spheres in d = 3:
+/// homogeneous cooling state (HCS), Navier–Stokes shear and bulk viscosity in the first Sonine
+/// approximation with c_i = 0 (Garzó, Dufty & Hrenya, PRE 76, 031303/031304 (2007)), and the
+/// critical length for the vortex (transverse shear) instability (Mitrano, Garzó & Hrenya,
+/// PRE 89, 020201(R) (2014), Eqs. 6–7). Formulas: shared/reference/theory.md.
+///
+/// Numbers in, numbers out: no particles, no engines, Eigen only.
+/// Units are the caller's (masses, diameters as given); every starred output is dimensionless in
+/// the paper's reduced units (mbar = arithmetic mean mass, v_H = sqrt(T/mbar),
+/// nu_H = (16 sqrt(pi)/5) n sigma_12^2 v_H, with sigma_12 = sigma_ref: (sigma_1+sigma_2)/2 for
+/// s >= 2, sigma_1 for s = 1).
+#include <Eigen/Dense>
+#include <limits>
+#include <string>
+#include <vector>
+
+namespace granmix::theory {
+
+/// Theory input: s species. Validated by predict() (throws std::invalid_argument with the field
+/// name, value and allowed range: phi in (0, 0.64), alpha_ij in (0, 1] and symmetric,
+/// masses and diameters > 0, fractions in (0, 1) summing to 1 for s >= 2).
+struct MixtureParams {
+  std::vector<double> mass;
+  std::vector<double> diameter;
+  std::vector<double> fraction;
+  Eigen::MatrixXd alpha;  ///< s x s
+  double phi = 0.1;
+
+  /// Binary shorthand with m_2 = sigma_2 = 1.
+  static MixtureParams binary(double x1, double mass_ratio, double size_ratio, double phi, double alpha11,
+                              double alpha22, double alpha12);
+  static MixtureParams binary(double x1, double mass_ratio, double size_ratio, double phi, double alpha) {
+    return binary(x1, mass_ratio, size_ratio, phi, alpha, alpha, alpha);
+  }
+  static MixtureParams monodisperse(double phi, double alpha);
+  int species() const { return static_cast<int>(mass.size()); }
+};
+
+/// Everything the theory predicts for one mixture.
+struct Prediction {
+  int s = 0;
+  double n = 0;                 ///< number density, 1/length^3
+  double n_sigma12_cubed = 0;   ///< n sigma_12^3
+  double xi2 = 0;               ///< (pi/6) sum n_k sigma_k^2
+  Eigen::MatrixXd chi;          ///< chi_ij at contact (BMCSL)
+  Eigen::VectorXd gamma;        ///< T_i / T in the HCS (sum x_i gamma_i = 1)
+  double T1_over_T2 = 1;        ///< gamma_1/gamma_2 (1 for s = 1)
+  double zeta0_star = 0;        ///< zeta^(0) / nu_H
+  Eigen::VectorXd zeta_i_star;  ///< partial cooling rates / nu_H at the HCS gamma (all equal to zeta0_star)
+  double p_over_nT = 1;         ///< hydrostatic pressure / (n T)
+  Eigen::MatrixXd tau_star;     ///< collision frequencies tau_ij / nu_H (theory.md §4)
+  Eigen::VectorXd eta_k_i_star; ///< kinetic shear viscosity of each species, reduced like eta*
+  double eta_kinetic_star = 0;
+  double eta_collisional_star = 0;
+  double eta_star = 0;          ///< nu_H eta / (rho v_H^2)
+  double kappa_star = 0;        ///< bulk viscosity, reduced like eta*
+  double kc_perp = 0;           ///< sqrt(2 zeta0*/eta*), in units of 2 nu_H / v_H (the paper's ell); 0 when elastic
+  double L_vortex_over_sigma12 = std::numeric_limits<double>::infinity();  ///< Eq. (7); inf when elastic
+  double L_vortex_over_sigma12_dimensional = std::numeric_limits<double>::infinity();  ///< 2 pi sqrt(2 eta/(rho zeta))
+  /// Enskog collision rate nu_ij: collisions per unit time of one particle of species i with
+  /// particles of species j, at T = 1 (absolute units: T_i = gamma_i), n_j chi_ij sigma_ij^2 sqrt(8 pi (T_i/m_i + T_j/m_j)).
+  Eigen::MatrixXd collision_rate_T1;
+  /// cpp per unit time at T = 1: sum_ij x_i nu_ij (each collision counted once per partner).
+  double cpp_rate_T1 = 0;
+  /// Haff cooling per collision per particle: -d ln T / dC = zeta^(0) / (sum_ij x_i nu_ij).
+  double cooling_rate_per_cpp = 0;
+  /// HCS root-finding diagnostics.
+  int hcs_iterations = 0;
+  double hcs_residual = 0;
+  bool elastic = false;
+
+  /// Growth rate of the scaled transverse mode, s_perp(k) = zeta0* - eta* k^2 / 2 (k in the paper's reduced units).
+  double s_perp(double k) const { return zeta0_star - 0.5 * eta_star * k * k; }
+  /// Reduced wave number of k = 2 pi nvec / L for a box of side L/sigma12: k = 2 pi / (L/sigma12) * 5 sqrt(pi)/(8... )
+  /// i.e. k_reduced = k_dimensional * v_H / (nu_H / 2) = k_dim sigma12 * 5 / (8 sqrt(pi) n sigma12^3).
+  double reduced_k(double k_times_sigma12) const;
+};
+
+/// BMCSL pair correlation at contact chi_ij (theory.md §2). d = 3.
+Eigen::MatrixXd chi_bmcsl(const MixtureParams& p);
+
+/// Partial cooling rates zeta_i (absolute, 1/time) at given absolute partial temperatures T_i.
+Eigen::VectorXd cooling_rates(const MixtureParams& p, const Eigen::VectorXd& T_i);
+
+/// Enskog collision rates nu_ij (absolute, 1/time) at given absolute partial temperatures T_i:
+/// nu_ij = n_j chi_ij sigma_ij^2 sqrt(8 pi (T_i/m_i + T_j/m_j)).
+Eigen::MatrixXd collision_rates(const MixtureParams& p, const Eigen::VectorXd& T_i);
+
+/// The full prediction. Throws std::invalid_argument for non-physical input.
+Prediction predict(const MixtureParams& p);
+
+}  // namespace granmix::theory

@@ -1,0 +1,17 @@
+# granmix_core: types, mixture, box, rng, snapshot (no Kokkos, no Eigen).
+add_library(granmix_core STATIC core/mixture.cpp)
+target_link_libraries(granmix_core PUBLIC granmix_headers PRIVATE granmix_warnings)
+
+# granmix_theory: Enskog theory (Eigen only).
+include(${CMAKE_CURRENT_SOURCE_DIR}/theory/sources.cmake)
+
+# granmix_io: scene parsing/validation (toml++), HDF5 output.
+add_library(granmix_io STATIC io/scene.cpp)
+target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP granmix_warnings)
+
+# The command-line program.
+add_executable(granmix cli/main.cpp)
+target_link_libraries(granmix PRIVATE granmix_io granmix_theory granmix_kernels granmix_warnings)
+if(TARGET CLI11::CLI11)
+  target_link_libraries(granmix PRIVATE CLI11::CLI11)
+endif()
