@@ -10,7 +10,7 @@ add_library(granmix_io STATIC io/scene.cpp)
 target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP granmix_warnings)
 
 # The command-line program.
-add_executable(granmix cli/main.cpp)
+add_executable(granmix cli/main.cpp cli/common.cpp)
 target_link_libraries(granmix PRIVATE granmix_io granmix_theory granmix_kernels granmix_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(granmix PRIVATE CLI11::CLI11)

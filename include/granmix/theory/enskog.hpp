@@ -18,9 +18,12 @@
 
 namespace granmix::theory {
 
-/// Theory input: s species. Validated by predict() (throws std::invalid_argument with the field
-/// name, value and allowed range: phi in (0, 0.64), alpha_ij in (0, 1] and symmetric,
-/// masses and diameters > 0, fractions in (0, 1) summing to 1 for s >= 2).
+/// Theory input: s species. Validated by predict(), chi_bmcsl(), cooling_rates() and collision_rates()
+/// (throws std::invalid_argument with the field name, value and allowed range: phi in (0, 0.64),
+/// alpha_ij in (0, 1] and symmetric (to 1e-12), masses and diameters > 0 and finite, fractions in (0, 1)
+/// summing to 1 (to 1e-10) for s >= 2, fraction = {1} for s = 1). For s > 2, mbar is sum_i m_i / s and
+/// sigma_12 = (sigma_1 + sigma_2)/2, so starred eta*, zeta0*, kappa*, tau* depend on that reference choice
+/// (as sqrt(mbar)); L_vortex/sigma12, kc_perp, gamma, p/(nT) and cooling_rate_per_cpp do not depend on mbar.
 struct MixtureParams {
   std::vector<double> mass;
   std::vector<double> diameter;
@@ -28,7 +31,8 @@ struct MixtureParams {
   Eigen::MatrixXd alpha;  ///< s x s
   double phi = 0.1;
 
-  /// Binary shorthand with m_2 = sigma_2 = 1.
+  /// Binary shorthand with m_2 = sigma_2 = 1 (m_1 = mass_ratio, sigma_1 = size_ratio). Throws
+  /// std::invalid_argument for x1 outside (0, 1) or a non-positive ratio; phi and alpha are checked by predict().
   static MixtureParams binary(double x1, double mass_ratio, double size_ratio, double phi, double alpha11,
                               double alpha22, double alpha12);
   static MixtureParams binary(double x1, double mass_ratio, double size_ratio, double phi, double alpha) {
@@ -43,7 +47,7 @@ struct Prediction {
   int s = 0;
   double n = 0;                 ///< number density, 1/length^3
   double n_sigma12_cubed = 0;   ///< n sigma_12^3
-  double xi2 = 0;               ///< (pi/6) sum n_k sigma_k^2
+  double xi2 = 0;               ///< (pi/6) sum n_k sigma_k^2, 1/length (xi2 R_ij is the dimensionless BMCSL variable)
   Eigen::MatrixXd chi;          ///< chi_ij at contact (BMCSL)
   Eigen::VectorXd gamma;        ///< T_i / T in the HCS (sum x_i gamma_i = 1)
   double T1_over_T2 = 1;        ///< gamma_1/gamma_2 (1 for s = 1)
@@ -56,7 +60,7 @@ struct Prediction {
   double eta_collisional_star = 0;
   double eta_star = 0;          ///< nu_H eta / (rho v_H^2)
   double kappa_star = 0;        ///< bulk viscosity, reduced like eta*
-  double kc_perp = 0;           ///< sqrt(2 zeta0*/eta*), in units of 2 nu_H / v_H (the paper's ell); 0 when elastic
+  double kc_perp = 0;           ///< sqrt(2 zeta0*/eta*), in the paper's reduced units (length unit 2 v_H / nu_H); 0 when elastic
   double L_vortex_over_sigma12 = std::numeric_limits<double>::infinity();  ///< Eq. (7); inf when elastic
   double L_vortex_over_sigma12_dimensional = std::numeric_limits<double>::infinity();  ///< 2 pi sqrt(2 eta/(rho zeta))
   /// Enskog collision rate nu_ij: collisions per unit time of one particle of species i with
@@ -66,15 +70,20 @@ struct Prediction {
   double cpp_rate_T1 = 0;
   /// Haff cooling per collision per particle: -d ln T / dC = zeta^(0) / (sum_ij x_i nu_ij).
   double cooling_rate_per_cpp = 0;
-  /// HCS root-finding diagnostics.
+  /// HCS root-finding diagnostics. hcs_residual = (max_i zeta_i - min_i zeta_i) / zeta^(0) at the
+  /// returned gamma (0 for s = 1 or elastic). s = 2: bracketed safeguarded Newton in ln(T1/T2), always
+  /// converges. s > 2: damped Newton, then pseudo-transient continuation as a fallback; if both fail the
+  /// best point is returned with hcs_converged = false (no exception).
   int hcs_iterations = 0;
   double hcs_residual = 0;
-  bool elastic = false;
+  bool hcs_converged = true;
+  bool elastic = false;  ///< every alpha_ij == 1: zeta0* = 0, gamma = 1, kc_perp = 0, L_vortex = inf
 
   /// Growth rate of the scaled transverse mode, s_perp(k) = zeta0* - eta* k^2 / 2 (k in the paper's reduced units).
   double s_perp(double k) const { return zeta0_star - 0.5 * eta_star * k * k; }
-  /// Reduced wave number of k = 2 pi nvec / L for a box of side L/sigma12: k = 2 pi / (L/sigma12) * 5 sqrt(pi)/(8... )
-  /// i.e. k_reduced = k_dimensional * v_H / (nu_H / 2) = k_dim sigma12 * 5 / (8 sqrt(pi) n sigma12^3).
+  /// The paper's reduced wave number (conjugate to ell = (nu_H / (2 v_H)) r) of a dimensional wave number k:
+  /// k_reduced = k * 2 v_H / nu_H = (k sigma12) * 5 / (8 sqrt(pi) n sigma12^3).
+  /// For the lowest mode of a periodic box of side L pass k sigma12 = 2 pi / (L/sigma12).
   double reduced_k(double k_times_sigma12) const;
 };
 

@@ -1,0 +1,92 @@
+#pragma once
+/// \file event.hpp
+/// The event-driven engine: exact dynamics of smooth inelastic hard spheres (s species, per-pair
+/// restitution alpha_ij) in a periodic cube.
+///
+/// Design (see also ARCHITECTURE.md, "The event engine"):
+/// - Particles are stored as a structure of arrays and advanced lazily: each carries the time t_i
+///   at which its stored position is valid (its last velocity change); positions are unwrapped
+///   (no image copies), and cells are indexed by unwrapped integer cell coordinates.
+/// - Cells: one cubic grid of width w, but a per-species-pair search range r_ab = ceil(sigma_ab/w)
+///   (so w can be smaller than the largest diameter when that pays off, e.g. at size ratio 3-4 with
+///   few large spheres). w is chosen by a small cost model; at most ~2 cells per particle.
+/// - Queue: one entry per particle (an indexed binary heap keyed on that particle's earliest event:
+///   its best predicted collision or its next cell crossing). A predicted collision stores the
+///   partner's event counter; it is stale (and the particle is simply re-predicted) when the
+///   partner has collided since. Memory stays ~125 bytes per particle.
+/// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
+///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and
+///   the all-pairs reference mode produce the same collision sequence.
+/// - Homogeneous cooling with rescaling: when the kinetic energy falls below half its target, all
+///   particles are synchronised and velocities rescaled; pending event times are mapped
+///   t -> now + (t - now)/f (a monotone map: the queue order is kept). The unscaled time,
+///   ln T_unscaled and tau are accumulated exactly.
+/// - TC model (Luding & McNamara 1998): a collision within t_c of either particle's previous
+///   collision is elastic; t_c = EngineSettings::tc x the Enskog mean free time at the current
+///   temperature (equipartition). Default tc = 1e-5 (scene.hpp): far below any physical
+///   inter-collision time (fires essentially only inside collapsing clusters).
+/// - Stall guard: if 100 N + 10^6 events pass while the clock advances less than 1e-9 mean free
+///   times, the run stops with core::RunError (instead of hanging in inelastic collapse).
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "granmix/core/mixture.hpp"
+#include "granmix/core/scene.hpp"
+#include "granmix/core/snapshot.hpp"
+#include "granmix/engine/engine.hpp"
+
+namespace granmix::engine {
+
+/// One executed collision (for tests comparing the fast path with the reference mode).
+struct CollisionRecord {
+  std::int32_t i = 0, j = 0;  ///< particle ids, i < j
+  double time = 0;            ///< engine clock at the collision
+};
+
+class EventEngine final : public Engine {
+ public:
+  /// Build from a scene: random initial state (core::make_initial_state with `seed`), then the
+  /// elastic equilibration of scene.run.equilibrate_cpp; cooling (cpp = 0) starts after it.
+  EventEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
+  /// Build from an explicit state (positions in [0, L) or anywhere; wrapped). Throws
+  /// core::InputError on overlap beyond 1e-9 sigma_ij or a box smaller than 2 sigma_max.
+  EventEngine(const core::Mixture& mixture, const core::EngineSettings& engine, const core::RunSettings& run,
+              const core::Snapshot& initial);
+  ~EventEngine() override;
+  EventEngine(const EventEngine&) = delete;
+  EventEngine& operator=(const EventEngine&) = delete;
+
+  std::string kind() const override { return "event"; }
+  void advance_to_cpp(double cpp) override;
+  Observables observe() const override;
+  core::Snapshot snapshot() const override;
+
+  /// Execute exactly n more collisions (stale events and cell crossings do not count).
+  void advance_collisions(std::uint64_t n);
+  /// Record every executed collision from now on (off by default).
+  void record_collisions(bool on);
+  const std::vector<CollisionRecord>& collision_log() const;
+  /// Smallest r_ij - sigma_ij over all pairs now (length; negative = overlap). Uses the cells.
+  double min_gap() const;
+  /// Total kinetic energy and momentum now (current, possibly rescaled, clock).
+  double kinetic_energy() const;
+  void momentum(double p[3]) const;
+  /// Collisions since cooling started, and events processed (all kinds).
+  std::uint64_t collisions() const;
+  std::uint64_t events() const;
+  /// Engine clock (rescaled dynamics) now.
+  double time() const;
+  /// Cells per side (0 in reference mode) and the per-pair search ranges.
+  int cells_per_side() const;
+  /// Bytes of heap memory held by the particle, cell and queue arrays.
+  std::size_t memory_bytes() const;
+
+  class Impl;
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace granmix::engine

@@ -1,0 +1,55 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# A unit or physics test: one GoogleTest executable linked to the given granmix libraries.
+# Usage: granmix_add_unit_test(name source lib...)
+# `source` is relative to the calling folder, or to tests/, tests/unit or tests/physics.
+function(granmix_find_test_source out source)
+  foreach(dir ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/tests ${PROJECT_SOURCE_DIR}/tests/unit
+              ${PROJECT_SOURCE_DIR}/tests/physics ${PROJECT_SOURCE_DIR}/tests/kernels)
+    if(EXISTS ${dir}/${source})
+      set(${out} ${dir}/${source} PARENT_SCOPE)
+      return()
+    endif()
+  endforeach()
+  message(FATAL_ERROR "test source ${source} not found")
+endfunction()
+function(granmix_add_unit_test name source)
+  granmix_find_test_source(src ${source})
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main granmix_warnings)
+  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+# A kernel test: one executable per enabled Kokkos backend (the Cabana pattern). The source
+# uses `TestExecSpace`, defined from GRANMIX_TEST_BACKEND; OpenMP runs with 2 threads.
+# Usage: granmix_add_kernel_test(name source lib...)
+set(GRANMIX_TEST_BACKENDS "")
+foreach(dev SERIAL OPENMP CUDA)
+  if(dev IN_LIST Kokkos_DEVICES)
+    list(APPEND GRANMIX_TEST_BACKENDS ${dev})
+  endif()
+endforeach()
+function(granmix_add_kernel_test name source)
+  foreach(backend ${GRANMIX_TEST_BACKENDS})
+    string(TOLOWER ${backend} lower)
+    set(exe ${name}_${lower})
+    granmix_find_test_source(src ${source})
+    add_executable(${exe} ${src} ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
+    target_link_libraries(${exe} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
+    target_compile_definitions(${exe} PRIVATE GRANMIX_TEST_BACKEND_${backend}=1)
+    gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900)
+  endforeach()
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(kernels)
+add_subdirectory(cli)
+foreach(part theory event soft analysis)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+    include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
+  endif()
+endforeach()

@@ -1,0 +1,162 @@
+// The command-line program as a user meets it: exit status and messages of every error path,
+// help and version, and the theory command's outputs.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <string>
+
+namespace {
+struct Result {
+  int status;
+  std::string out;  // stdout and stderr together
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(GRANMIX_BINARY_DIR) + "/bin/granmix " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  Result r{-1, ""};
+  if (!p) return r;
+  std::array<char, 4096> buf{};
+  while (fgets(buf.data(), buf.size(), p)) r.out += buf.data();
+  const int st = pclose(p);
+  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
+  return r;
+}
+
+std::string write_scene(const std::string& name, const std::string& text) {
+  const std::string path = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_" + name + ".toml";
+  std::ofstream(path) << text;
+  return path;
+}
+
+const char* kScene = R"(
+[mixture]
+x1 = 0.1
+mass_ratio = 4.0
+phi = 0.2
+alpha = 0.8
+[box]
+L_over_sigma12 = 8.0
+)";
+}  // namespace
+
+TEST(Cli, VersionAndHelp) {
+  auto r = run("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("granmix"), std::string::npos);
+  r = run("--help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("theory"), std::string::npos);
+  EXPECT_NE(r.out.find("scene"), std::string::npos);
+  r = run("theory --help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_NE(r.out.find("--sweep"), std::string::npos);
+  r = run("scene check --help");
+  EXPECT_EQ(r.status, 0);
+}
+
+TEST(Cli, BadArgumentsExit2) {
+  EXPECT_EQ(run("no-such-command").status, 2);
+  EXPECT_EQ(run("theory --phi abc").status, 2);
+}
+
+TEST(Cli, SceneCheckPrintsDerived) {
+  const auto r = run("scene check " + write_scene("ok", kScene));
+  ASSERT_EQ(r.status, 0) << r.out;
+  // n sigma12^3 = 6*0.2/pi = 0.381972 (equal sizes), N = round(0.381972 * 512) = 196 (195.57),
+  // N_1 = round(19.6) by largest remainder = 20 (19.6 -> 19 + remainder .6 > .4 of species 2), N_2 = 176.
+  EXPECT_NE(r.out.find("# N                     196"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("# N_1                   20"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("# N_2                   176"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("phi (realised)"), std::string::npos);
+  EXPECT_NE(r.out.find("L_vortex/sigma12      10.5257"), std::string::npos) << r.out;
+}
+
+TEST(Cli, SceneCheckBoxInUnitsOfLvortex) {
+  // L = 0.5 L_vortex = 0.5 * 10.52578 sigma12 (theory.md key point) = 5.26289.
+  std::string text = kScene;
+  text.replace(text.find("L_over_sigma12 = 8.0"), 20, "L_over_L_vortex = 0.5");
+  const auto r = run("scene check " + write_scene("ok2", text));
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("# L/sigma12             5.2628"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("# L/L_vortex            0.5"), std::string::npos) << r.out;
+  const auto s = run("scene check " + write_scene("ok3", kScene) + " --set box.L_over_sigma12=big");
+  EXPECT_EQ(s.status, 2);  // a string where a number is expected
+  EXPECT_NE(s.out.find("box.L_over_sigma12 must be a number"), std::string::npos) << s.out;
+}
+
+TEST(Cli, SceneErrorsExit2WithMessage) {
+  const std::string f = write_scene("err", kScene);
+  struct Case {
+    std::string sets, expect;
+  } cases[] = {
+      {"--set mixture.alpha=1.2", "mixture.alpha = 1.2 is outside the allowed range (0, 1]"},
+      {"--set mixture.phi=0.64", "mixture.phi = 0.64 is outside the allowed range (0, 0.64)"},
+      {"--set mixture.x1=1", "mixture.x1 = 1 is outside the allowed range (0, 1)"},
+      {"--set mixture.mass_ratio=-1", "mixture.mass_ratio = -1"},
+      {"--set engine.knd=soft", "did you mean engine.kind?"},
+      {"--set run.cpp=true", "run.cpp must be a number"},
+      {"--set box.L_over_sigma12=0.5", "at least 2 are required"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run("scene check " + f + " " + c.sets);
+    EXPECT_EQ(r.status, 2) << c.sets << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.sets << "\n" << r.out;
+    EXPECT_EQ(r.out.find("terminate"), std::string::npos);  // never a crash
+  }
+  const auto r = run("scene check /nonexistent/scene.toml");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("cannot be read"), std::string::npos);
+  const auto bad = run("scene check " + write_scene("bad", "[mixture]\nx1 = 0.1\nphi = [0.2\n"));
+  EXPECT_EQ(bad.status, 2);
+  EXPECT_NE(bad.out.find(":3:"), std::string::npos) << bad.out;  // line 3 of the file
+}
+
+TEST(Cli, TheoryJsonKeys) {
+  const auto r = run("theory --x1 0.1 --mass-ratio 4 --size-ratio 1 --phi 0.2 --alpha 0.8 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* key : {"chi11", "chi12", "chi22", "T1_over_T2", "zeta0_star", "eta_star", "kappa_star", "p_over_nT",
+                          "kc_perp", "L_vortex_over_sigma12"})
+    EXPECT_NE(r.out.find(std::string("\"") + key + "\": "), std::string::npos) << key;
+  EXPECT_NE(r.out.find("\"L_vortex_over_sigma12\": 10.5257"), std::string::npos) << r.out;
+}
+
+TEST(Cli, TheoryFromSceneEqualsFlags) {
+  const auto a = run("theory " + write_scene("th", kScene) + " --json");
+  const auto b = run("theory --x1 0.1 --mass-ratio 4 --phi 0.2 --alpha 0.8 --json");
+  ASSERT_EQ(a.status, 0) << a.out;
+  EXPECT_EQ(a.out, b.out);
+}
+
+TEST(Cli, TheoryElasticIsInfinite) {
+  const auto r = run("theory --x1 0.5 --phi 0.1 --alpha 1 --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("\"L_vortex_over_sigma12\": null"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"L_vortex_infinite\": true"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("nan"), std::string::npos);
+}
+
+TEST(Cli, TheoryBadInput) {
+  auto r = run("theory --x1 0.1 --phi 0.7 --alpha 0.8");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("mixture.phi = 0.7"), std::string::npos) << r.out;
+  r = run("theory --x1 0.1 --phi 0.2 --alpha 0");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("(0, 1]"), std::string::npos) << r.out;
+  r = run("theory --x1 0.1 --phi 0.2 --alpha 0.8 --sweep foo=1:2:1");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("allowed: x1, mass-ratio"), std::string::npos) << r.out;
+}
+
+TEST(Cli, TheorySweepCsv) {
+  const auto r = run("theory --x1 0.1 --size-ratio 1 --phi 0.2 --alpha 0.8 --sweep mass-ratio=1:10:1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  int lines = 0;
+  for (char c : r.out) lines += c == '\n';
+  EXPECT_EQ(lines, 11);  // header + 10 rows
+  EXPECT_EQ(r.out.rfind("mass-ratio,chi11,", 0), 0u);
+  EXPECT_NE(r.out.find("\n4,"), std::string::npos);
+}

@@ -1,0 +1,1 @@
+granmix_add_kernel_test(test_kernel_reductions test_reductions.cpp granmix_kernels)

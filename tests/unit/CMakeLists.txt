@@ -1,0 +1,2 @@
+granmix_add_unit_test(test_mixture test_mixture.cpp granmix_core)
+granmix_add_unit_test(test_scene test_scene.cpp granmix_io)
