@@ -6,8 +6,8 @@ target_link_libraries(granmix_core PUBLIC granmix_headers PRIVATE granmix_warnin
 include(${CMAKE_CURRENT_SOURCE_DIR}/theory/sources.cmake)
 
 # granmix_io: scene parsing/validation (toml++), HDF5 output.
-add_library(granmix_io STATIC io/scene.cpp)
-target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP granmix_warnings)
+add_library(granmix_io STATIC io/scene.cpp io/h5.cpp)
+target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP HDF5::HDF5 granmix_warnings)
 
 # The command-line program.
 add_executable(granmix cli/main.cpp cli/common.cpp)

@@ -279,88 +279,141 @@ Hcs hcs_binary(const Mix& r) {
   return h;
 }
 
-/// s > 2: unknowns y_k = ln(T_k / T_s), k < s (T_s = 1); residual r_k = zeta_k - zeta_s.
-///  1. Newton from equipartition with a backtracking (Armijo) line search on |r|_2, steps capped at 2 in
-///     ln T.
-///  2. If Newton stalls (singular Jacobian, failed line search, or 60 iterations), pseudo-transient
-///     continuation from the best point found: backward-Euler steps (I/dt + J) dy = -r of the physical
-///     relaxation d ln(T_k/T_s)/dt = -(zeta_k - zeta_s), whose fixed point is the HCS, with dt grown by
-///     the residual ratio (switched evolution relaxation) so that it turns into Newton near the root.
-///  3. If that fails too, the best point found is returned with converged = false (Prediction keeps
-///     hcs_residual so that the caller can judge); no exception, no NaN.
-Hcs hcs_general(const Mix& r) {
-  const int s = r.s, k = s - 1;
-  Hcs h;
-  Eigen::VectorXd T = Eigen::VectorXd::Ones(s), z(s), y = Eigen::VectorXd::Zero(k);
-  Eigen::MatrixXd J(s, s);
-  Eigen::VectorXd res(k);
-  Eigen::MatrixXd Jr(k, k);
-  auto eval = [&](const Eigen::VectorXd& yy, bool jac) {
-    for (int i = 0; i < k; ++i) T[i] = std::exp(yy[i]);
-    T[k] = 1.0;
-    partial_cooling(r, T.data(), z.data(), jac ? &J : nullptr);
-    for (int i = 0; i < k; ++i) {
-      res[i] = z[i] - z[k];
-      if (jac)
-        for (int c = 0; c < k; ++c) Jr(i, c) = J(i, c) - J(k, c);
+/// s > 2. Two formulations of the same root:
+///  - Newton (primary): unknowns u_i = ln gamma_i (s of them), equations (zeta_i - zeta_s)/nu = 0 for i < s
+///    and sum_i x_i e^{u_i} - 1 = 0 (nu = nu_H, a fixed scale, so that all rows are O(1)). Started at
+///    equipartition, with a backtracking (Armijo) line search on |R|_2 and steps capped at 2 in ln gamma.
+///  - Fallback, used when Newton stalls (singular Jacobian, failed line search, or 50 iterations):
+///    pseudo-transient continuation on the physical relaxation of the temperature ratios,
+///    d y_k / dt = -(zeta_k - zeta_s) with y_k = ln(T_k/T_s), whose stable fixed point is the HCS:
+///    backward-Euler steps (I/dt + J) dy = -r from the best point found, dt grown by the residual ratio
+///    (switched evolution relaxation) so that the iteration turns into Newton near the root; as soon as
+///    the residual has dropped by 1e-3 Newton is tried again from there.
+///  - If everything fails, the best point found is returned with converged = false (Prediction keeps
+///    hcs_residual so that the caller can judge); no exception, no NaN.
+class GeneralHcsSolver {
+ public:
+  explicit GeneralHcsSolver(const Mix& r)
+      : r_(r), s_(r.s), T_(r.s), z_(r.s), J_(r.s, r.s), R_(r.s), JR_(r.s, r.s) {
+    scale_ = 1.0 / (16.0 * std::sqrt(kPi) / 5.0 * r.n);
+  }
+
+  Hcs solve() {
+    Hcs h;
+    Eigen::VectorXd u = Eigen::VectorXd::Zero(s_);
+    h.converged = newton(u);
+    for (int round = 0; round < 20 && !h.converged; ++round) {
+      u = best_;
+      const bool ptc_ok = continuation(u);
+      h.converged = newton(u);
+      if (!ptc_ok && !h.converged) break;
     }
-    return res.norm();
-  };
-  auto cap = [](Eigen::VectorXd& d) {
+    if (!h.converged) u = best_;
+    h.iterations = iterations_;
+    h.gamma = normalise(r_, u.array().exp().matrix());
+    return h;
+  }
+
+ private:
+  const Mix& r_;
+  int s_;
+  Eigen::VectorXd T_, z_;
+  Eigen::MatrixXd J_;
+  Eigen::VectorXd R_;
+  Eigen::MatrixXd JR_;
+  double scale_ = 1;
+  int iterations_ = 0;
+  Eigen::VectorXd best_;
+  double best_rel_ = std::numeric_limits<double>::infinity();
+
+  static void cap(Eigen::VectorXd& d) {
     const double m = d.cwiseAbs().maxCoeff();
     if (m > 2.0) d *= 2.0 / m;
-  };
-  int iters = 0;
-  double rn = eval(y, true);
-  Eigen::VectorXd best = y;
-  double best_rn = rn;
-  h.converged = false;
-  // 1. damped Newton.
-  bool newton_failed = false;
-  for (int it = 0; it < 60 && !h.converged; ++it) {
-    ++iters;
-    if (rn == 0.0) {
-      h.converged = true;
-      break;
-    }
-    Eigen::VectorXd d = Jr.fullPivLu().solve(-res);
-    if (!d.allFinite()) {
-      newton_failed = true;
-      break;
-    }
-    cap(d);
-    double lam = 1.0, rn_new = 0.0;
-    Eigen::VectorXd yn;
-    for (;;) {
-      yn = y + lam * d;
-      rn_new = eval(yn, false);
-      if (std::isfinite(rn_new) && rn_new <= (1.0 - 1e-4 * lam) * rn) break;
-      lam *= 0.5;
-      if (lam < 1e-6) break;
-    }
-    const double step = lam * d.cwiseAbs().maxCoeff();
-    if (step <= kRootTolerance * std::max(1.0, y.cwiseAbs().maxCoeff())) {
-      // The step is at round-off level: converged (accept it if it does not increase |r|).
-      if (std::isfinite(rn_new) && rn_new <= rn) y = yn;
-      h.converged = true;
-      break;
-    }
-    if (lam < 1e-6) {
-      newton_failed = true;
-      break;
-    }
-    y = yn;
-    rn = eval(y, true);
-    if (rn < best_rn) best_rn = rn, best = y;
   }
-  if (!h.converged) newton_failed = true;
-  // 2. pseudo-transient continuation.
-  if (newton_failed) {
-    y = best;
-    rn = eval(y, true);
-    double dt = 0.1 / std::max(1e-300, z.cwiseAbs().maxCoeff());
-    for (int it = 0; it < 2000; ++it) {
-      ++iters;
+
+  /// Constrained residual R(u) (and its Jacobian); returns |R|_2. Tracks the best point by the
+  /// relative residual spread(zeta)/|zeta| at the normalised temperatures.
+  double eval_u(const Eigen::VectorXd& u, bool jac) {
+    const int k = s_ - 1;
+    for (int i = 0; i < s_; ++i) T_[i] = std::exp(u[i]);
+    partial_cooling(r_, T_.data(), z_.data(), jac ? &J_ : nullptr);
+    for (int i = 0; i < k; ++i) {
+      R_[i] = (z_[i] - z_[k]) * scale_;
+      if (jac)
+        for (int c = 0; c < s_; ++c) JR_(i, c) = (J_(i, c) - J_(k, c)) * scale_;
+    }
+    R_[k] = r_.x.dot(T_) - 1.0;
+    if (jac)
+      for (int c = 0; c < s_; ++c) JR_(k, c) = r_.x[c] * T_[c];
+    track(u, T_.data());
+    return R_.norm();
+  }
+
+  void track(const Eigen::VectorXd& u, const double* T) {
+    const double z0 = total_cooling(r_, T);
+    // zeta_i scale as sqrt(T): the relative spread does not depend on the normalisation of T.
+    const double rel = (z_.maxCoeff() - z_.minCoeff()) / z0;
+    if (std::isfinite(rel) && rel < best_rel_) {
+      best_rel_ = rel;
+      best_ = u;
+    }
+  }
+
+  /// Damped Newton from u; returns true when the step has reached round-off. u is updated.
+  bool newton(Eigen::VectorXd& u) {
+    double rn = eval_u(u, true);
+    for (int it = 0; it < 50; ++it) {
+      ++iterations_;
+      if (rn == 0.0) return true;
+      Eigen::VectorXd d = JR_.fullPivLu().solve(-R_);
+      if (!d.allFinite()) return false;
+      cap(d);
+      double lam = 1.0, rn_new = 0.0;
+      Eigen::VectorXd un;
+      for (;;) {
+        un = u + lam * d;
+        rn_new = eval_u(un, false);
+        if (std::isfinite(rn_new) && rn_new <= (1.0 - 1e-4 * lam) * rn) break;
+        lam *= 0.5;
+        if (lam < 1e-6) break;
+      }
+      const double step = lam * d.cwiseAbs().maxCoeff();
+      if (step <= kRootTolerance * std::max(1.0, u.cwiseAbs().maxCoeff())) {
+        if (std::isfinite(rn_new) && rn_new <= rn) u = un;
+        return true;
+      }
+      if (lam < 1e-6) return false;
+      u = un;
+      rn = eval_u(u, true);
+    }
+    return false;
+  }
+
+  /// Pseudo-transient continuation in y = ln(T_k/T_s) from the best point; on return u holds the
+  /// (normalised) end point. Returns false if it made no progress.
+  bool continuation(Eigen::VectorXd& u) {
+    const int k = s_ - 1;
+    Eigen::VectorXd y(k), res(k);
+    Eigen::MatrixXd Jr(k, k);
+    for (int i = 0; i < k; ++i) y[i] = u[i] - u[k];
+    auto eval = [&](const Eigen::VectorXd& yy, bool jac) {
+      for (int i = 0; i < k; ++i) T_[i] = std::exp(yy[i]);
+      T_[k] = 1.0;
+      partial_cooling(r_, T_.data(), z_.data(), jac ? &J_ : nullptr);
+      for (int i = 0; i < k; ++i) {
+        res[i] = z_[i] - z_[k];
+        if (jac)
+          for (int c = 0; c < k; ++c) Jr(i, c) = J_(i, c) - J_(k, c);
+      }
+      return res.norm();
+    };
+    double rn = eval(y, true);
+    const double rn0 = rn;
+    auto track_y = [&]() { track(normalise(r_, T_).array().log().matrix(), T_.data()); };
+    double dt = 0.1 / std::max(1e-300, z_.cwiseAbs().maxCoeff());
+    bool progress = false;
+    for (int it = 0; it < 500; ++it) {
+      ++iterations_;
       Eigen::MatrixXd M = Jr;
       M.diagonal().array() += 1.0 / dt;
       Eigen::VectorXd d = M.fullPivLu().solve(-res);
@@ -369,31 +422,29 @@ Hcs hcs_general(const Mix& r) {
         continue;
       }
       cap(d);
-      Eigen::VectorXd yn = y + d;
+      const Eigen::VectorXd yn = y + d;
       const double rn_new = eval(yn, false);
       if (!std::isfinite(rn_new) || rn_new > 2.0 * rn) {
         dt *= 0.25;
         continue;
       }
-      const double step = d.cwiseAbs().maxCoeff();
       y = yn;
       const double rn_old = rn;
       rn = eval(y, true);
-      if (rn < best_rn) best_rn = rn, best = y;
-      if (step <= kRootTolerance * std::max(1.0, y.cwiseAbs().maxCoeff()) || rn == 0.0) {
-        h.converged = true;
-        break;
-      }
+      track_y();
+      if (rn < rn0) progress = true;
+      if (rn <= 1e-3 * rn0 || rn == 0.0) break;
       dt *= std::min(10.0, rn_old / std::max(rn, 1e-300));
     }
-    if (!h.converged) y = best;
+    Eigen::VectorXd Tn(s_);
+    for (int i = 0; i < k; ++i) Tn[i] = std::exp(y[i]);
+    Tn[k] = 1.0;
+    u = normalise(r_, Tn).array().log().matrix();
+    return progress;
   }
-  h.iterations = iters;
-  for (int i = 0; i < k; ++i) T[i] = std::exp(y[i]);
-  T[k] = 1.0;
-  h.gamma = normalise(r, T);
-  return h;
-}
+};
+
+Hcs hcs_general(const Mix& r) { return GeneralHcsSolver(r).solve(); }
 
 Hcs solve_hcs(const Mix& r) {
   if (r.s == 1 || r.elastic) {

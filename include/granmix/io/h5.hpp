@@ -1,0 +1,54 @@
+#pragma once
+/// \file h5.hpp
+/// HDF5 output in the H5MD 1.1 layout (h5md/, particles/, observables/) plus granmix's own group
+/// granmix/ (the resolved scene as TOML text, the theory prediction, the run summary).
+///
+///   /h5md                       attrs version = [1, 1]; groups author (name), creator (name, version)
+///   /particles/all/box          attrs dimension = 3, boundary = periodic x3; dataset edges [3]
+///   /particles/all/position     step [S], time [S], value [S][N][3]   (snapshots)
+///   /particles/all/velocity     step [S], time [S], value [S][N][3]
+///   /particles/all/species      [N] int (0-based species id)
+///   /particles/all/mass         [N] double
+///   /observables/<name>         step [T], time [T], value [T] or [T][W]
+///   /granmix/scene              string dataset: the resolved scene (TOML); re-run it with `granmix run`
+///   /granmix/theory, /granmix/summary   double attributes (and string attributes)
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "granmix/core/snapshot.hpp"
+
+namespace granmix::io {
+
+class H5Writer {
+ public:
+  /// Create (truncate) `path`. Throws core::InputError when the file cannot be created.
+  explicit H5Writer(const std::string& path);
+  ~H5Writer();
+  H5Writer(const H5Writer&) = delete;
+  H5Writer& operator=(const H5Writer&) = delete;
+
+  /// The resolved scene TOML under /granmix/scene.
+  void scene(const std::string& toml_text);
+  /// Numeric attributes on a group (created when missing), e.g. "granmix/theory".
+  void attributes(const std::string& group, const std::vector<std::pair<std::string, double>>& values);
+  /// String attributes on a group.
+  void string_attributes(const std::string& group, const std::vector<std::pair<std::string, std::string>>& values);
+  /// An H5MD observable: `values` is row-major [T][width].
+  void observable(const std::string& name, const std::vector<double>& time, const std::vector<double>& values,
+                  int width = 1);
+  /// Particle snapshots (all with the same N and species) as H5MD position/velocity time series.
+  void snapshots(const std::vector<core::Snapshot>& snaps);
+
+ private:
+  long file_ = -1;  // hid_t, kept opaque so no HDF5 header leaks into users of this header
+};
+
+/// Read back a 1-D or 2-D double dataset (for tests and `granmix spectrum`): returns the values,
+/// row-major, and its shape. Throws core::InputError when missing.
+std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset, std::vector<std::size_t>* shape = nullptr);
+/// Read a string dataset (e.g. /granmix/scene).
+std::string h5_read_string(const std::string& path, const std::string& dataset);
+
+}  // namespace granmix::io

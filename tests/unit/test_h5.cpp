@@ -1,0 +1,53 @@
+// HDF5 output: what is written reads back bit-identically, in the documented H5MD layout.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "granmix/core/error.hpp"
+#include "granmix/io/h5.hpp"
+
+TEST(H5, WritesAndReadsBack) {
+  const std::string path = std::string(GRANMIX_BINARY_DIR) + "/test_h5_out.h5";
+  granmix::core::Snapshot s;
+  s.L = 5.0;
+  s.time = 1.5;
+  s.cpp = 3.0;
+  s.x = {0.1, 0.2};
+  s.y = {1.1, 1.2};
+  s.z = {2.1, 2.2};
+  s.vx = {-1, 1};
+  s.vy = {0.5, -0.5};
+  s.vz = {0, 0};
+  s.species = {0, 1};
+  s.mass = {4.0, 1.0};
+  s.diameter = {1.0, 1.0};
+  {
+    granmix::io::H5Writer w(path);
+    w.scene("[mixture]\nphi = 0.2\n");
+    w.attributes("granmix/theory", {{"L_vortex_over_sigma12", 10.5}});
+    w.observable("temperature", {0.0, 1.0, 2.0}, {1.0, 0.9, 0.8});
+    w.observable("partial_temperature", {0.0, 1.0}, {1.0, 1.1, 0.9, 1.2}, 2);
+    w.snapshots({s, s});
+  }
+  EXPECT_EQ(granmix::io::h5_read_string(path, "/granmix/scene"), "[mixture]\nphi = 0.2\n");
+  std::vector<std::size_t> shape;
+  const auto T = granmix::io::h5_read_doubles(path, "/observables/temperature/value", &shape);
+  ASSERT_EQ(shape.size(), 1u);
+  EXPECT_EQ(T, (std::vector<double>{1.0, 0.9, 0.8}));
+  const auto Ti = granmix::io::h5_read_doubles(path, "/observables/partial_temperature/value", &shape);
+  EXPECT_EQ(shape, (std::vector<std::size_t>{2, 2}));
+  EXPECT_EQ(Ti[3], 1.2);
+  const auto pos = granmix::io::h5_read_doubles(path, "/particles/all/position/value", &shape);
+  EXPECT_EQ(shape, (std::vector<std::size_t>{2, 2, 3}));
+  EXPECT_EQ(pos[3 + 1], 1.2);  // particle 1, y
+  const auto mass = granmix::io::h5_read_doubles(path, "/particles/all/mass");
+  EXPECT_EQ(mass, (std::vector<double>{4.0, 1.0}));
+  const auto edges = granmix::io::h5_read_doubles(path, "/particles/all/box/edges");
+  EXPECT_EQ(edges, (std::vector<double>{5.0, 5.0, 5.0}));
+  EXPECT_THROW(granmix::io::h5_read_doubles(path, "/no/such"), granmix::core::InputError);
+  std::remove(path.c_str());
+}
+
+TEST(H5, UnwritablePathIsAnInputError) {
+  EXPECT_THROW(granmix::io::H5Writer("/nonexistent-folder/x.h5"), granmix::core::InputError);
+}
