@@ -1,9 +1,18 @@
 # granmix_core: types, mixture, box, rng, snapshot (no Kokkos, no Eigen).
-add_library(granmix_core STATIC core/mixture.cpp)
+add_library(granmix_core STATIC core/mixture.cpp core/initial_state.cpp)
 target_link_libraries(granmix_core PUBLIC granmix_headers PRIVATE granmix_warnings)
 
 # granmix_theory: Enskog theory (Eigen only).
 include(${CMAKE_CURRENT_SOURCE_DIR}/theory/sources.cmake)
+if(NOT GRANMIX_SKIP_ANALYSIS)  # temporary switch while the module is being written
+  include(${CMAKE_CURRENT_SOURCE_DIR}/analysis/sources.cmake)
+endif()
+
+# granmix_event: event-driven hard spheres + the run driver shared by both engines.
+include(${CMAKE_CURRENT_SOURCE_DIR}/event/sources.cmake)
+
+# granmix_soft: the Kokkos soft-sphere engine (kernels/ does the work).
+include(${CMAKE_CURRENT_SOURCE_DIR}/soft/sources.cmake)
 
 # granmix_io: scene parsing/validation (toml++), HDF5 output.
 add_library(granmix_io STATIC io/scene.cpp io/h5.cpp)
@@ -11,7 +20,7 @@ target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP H
 
 # The command-line program.
 add_executable(granmix cli/main.cpp cli/common.cpp)
-target_link_libraries(granmix PRIVATE granmix_io granmix_theory granmix_kernels granmix_warnings)
+target_link_libraries(granmix PRIVATE granmix_io granmix_theory granmix_event granmix_soft granmix_kernels granmix_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(granmix PRIVATE CLI11::CLI11)
 endif()

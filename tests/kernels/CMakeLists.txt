@@ -1,1 +1,2 @@
 granmix_add_kernel_test(test_kernel_reductions test_reductions.cpp granmix_kernels)
+granmix_add_kernel_test(test_soft_kernels test_neighbor_contact.cpp granmix_soft)

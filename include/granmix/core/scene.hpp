@@ -45,6 +45,8 @@ struct AnalysisSettings {
   int shells = 4;                ///< lowest |n|^2 shells recorded
   double dominance = 3.0;        ///< detector: lowest shell must exceed all higher shells by this factor
   double window_cpp = 50;        ///< detector: growth window at the end of the run
+  int low_n2 = 1;                ///< detector: shells with |n|^2 <= low_n2 are "the lowest" (1: k = 2pi/L; 4: up to 4pi/L)
+  double growth_sigma = 3.0;     ///< detector: the fitted slope of ln E over the window must exceed this many standard errors
 };
 
 struct OutputSettings {

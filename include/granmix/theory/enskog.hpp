@@ -56,13 +56,16 @@ struct Prediction {
   double p_over_nT = 1;         ///< hydrostatic pressure / (n T)
   Eigen::MatrixXd tau_star;     ///< collision frequencies tau_ij / nu_H (theory.md §4)
   Eigen::VectorXd eta_k_i_star; ///< kinetic shear viscosity of each species, reduced like eta*
-  double eta_kinetic_star = 0;
-  double eta_collisional_star = 0;
+  double eta_kinetic_star = 0;      ///< sum_i eta_i^k, reduced like eta*
+  double eta_collisional_star = 0;  ///< eta^c including its (3/5) kappa term, reduced like eta*
   double eta_star = 0;          ///< nu_H eta / (rho v_H^2)
   double kappa_star = 0;        ///< bulk viscosity, reduced like eta*
   double kc_perp = 0;           ///< sqrt(2 zeta0*/eta*), in the paper's reduced units (length unit 2 v_H / nu_H); 0 when elastic
-  double L_vortex_over_sigma12 = std::numeric_limits<double>::infinity();  ///< Eq. (7); inf when elastic
-  double L_vortex_over_sigma12_dimensional = std::numeric_limits<double>::infinity();  ///< 2 pi sqrt(2 eta/(rho zeta))
+  /// Eq. (7); inf when elastic. If ever eta* <= 0 (outside the theory's range; never seen for admissible
+  /// input on the test grids) every mode is unstable: kc_perp = inf and both L_vortex = 0.
+  double L_vortex_over_sigma12 = std::numeric_limits<double>::infinity();
+  /// The same from the dimensional route 2 pi sqrt(2 eta/(rho zeta^(0))) / sigma12 (a self-check, agrees to round-off).
+  double L_vortex_over_sigma12_dimensional = std::numeric_limits<double>::infinity();
   /// Enskog collision rate nu_ij: collisions per unit time of one particle of species i with
   /// particles of species j, at T = 1 (absolute units: T_i = gamma_i), n_j chi_ij sigma_ij^2 sqrt(8 pi (T_i/m_i + T_j/m_j)).
   Eigen::MatrixXd collision_rate_T1;
@@ -90,14 +93,28 @@ struct Prediction {
 /// BMCSL pair correlation at contact chi_ij (theory.md §2). d = 3.
 Eigen::MatrixXd chi_bmcsl(const MixtureParams& p);
 
-/// Partial cooling rates zeta_i (absolute, 1/time) at given absolute partial temperatures T_i.
+/// Partial cooling rates zeta_i (absolute, 1/time, in the caller's mass/length units with energy in the
+/// unit of T_i) at given absolute partial temperatures T_i (theory.md section 3). Validates p and T_i > 0.
 Eigen::VectorXd cooling_rates(const MixtureParams& p, const Eigen::VectorXd& T_i);
 
 /// Enskog collision rates nu_ij (absolute, 1/time) at given absolute partial temperatures T_i:
 /// nu_ij = n_j chi_ij sigma_ij^2 sqrt(8 pi (T_i/m_i + T_j/m_j)).
 Eigen::MatrixXd collision_rates(const MixtureParams& p, const Eigen::VectorXd& T_i);
 
-/// The full prediction. Throws std::invalid_argument for non-physical input.
+/// How the HCS temperature ratios are found (see hcs_temperature_ratios). Default is what predict() uses.
+enum class HcsStrategy {
+  Default,           ///< s = 2: bracketed safeguarded Newton in ln(T1/T2); s > 2: Newton, then the fallbacks
+  LineSearchNewton,  ///< (any s >= 2) the s > 2 fallback chain without the plain-Newton first stage
+  Continuation,      ///< (any s >= 2) pseudo-transient continuation + line-search Newton only
+};
+
+/// HCS temperature ratios gamma_i = T_i/T (sum x_i gamma_i = 1) with a chosen strategy; the non-default
+/// strategies exist so that the fallback paths can be tested. Validates like predict().
+Eigen::VectorXd hcs_temperature_ratios(const MixtureParams& p, HcsStrategy strategy = HcsStrategy::Default,
+                                       int* iterations = nullptr, bool* converged = nullptr);
+
+/// The full prediction. Throws std::invalid_argument for non-physical input, and std::domain_error if the
+/// kinetic-viscosity system is singular (never observed for admissible input).
 Prediction predict(const MixtureParams& p);
 
 }  // namespace granmix::theory

@@ -1,0 +1,1 @@
+granmix_add_benchmark(bench_analysis bench_analysis.cpp granmix_analysis)

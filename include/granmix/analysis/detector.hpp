@@ -1,0 +1,80 @@
+#pragma once
+/// \file detector.hpp
+/// The operational vortex detector (shared/reference/methods.md §3): judges a run from its time series of
+/// lowest-shell spectra (ModeRecords), never from particles.
+///
+/// Criterion. Let E_low(t) = max over the shells with n2 <= low_n2 of E_perp(n2, t), E_high(t) = max over
+/// the recorded shells with n2 > low_n2. Over the final window [t_end - window_cpp, t_end] (records with
+/// cpp >= skip_cpp only):
+///  * dominance: mean_window E_low >= F x max over higher shells of mean_window E_perp(n2)  (F = dominance);
+///  * growth: the least-squares slope of ln E_low against cpp over the window is positive by more than
+///    growth_sigma standard errors; the standard error is inflated by sqrt((1 + rho)/(1 - rho)), rho the lag-1
+///    autocorrelation of the residuals, because successive records are correlated.
+/// Unstable when both hold; stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp
+/// or the window holds fewer than min_records records.
+/// vortex_onset_cpp: the first record time (>= skip_cpp) from which E_low(t) >= F E_high(t) holds at every
+/// later record, reported when the verdict is unstable. The same test on E_density reports density growth
+/// (clusters) and cluster_onset_cpp.
+///
+/// Defaults (Scene: analysis.dominance = 3, window_cpp = 50, low_n2 = 1, growth_sigma = 3; run.skip_cpp = 20).
+/// Reasoning on the monodisperse cases: shell 1 averages 3 vectors x 2 polarisations, so a single record of a
+/// stable gas fluctuates like a Gamma(6) variable (relative rms 0.41) and a stable HCS near threshold shows
+/// an enhanced but steady plateau; mean-over-window dominance by 3 is therefore not reached by noise, and the
+/// growth test rejects an enhanced but saturated plateau. Near threshold the amplitude grows by
+/// (1 - alpha^2)/6 (1 - (k/k_c)^2) per cpp (methods.md §2), i.e. ln E by twice that: at alpha = 0.8,
+/// L = 1.25 L_c, about 0.043 per cpp, 2.2 e-folds of E over the 50 cpp window, far above the noise of a
+/// slope over ~50 correlated records. Engine-based calibration (a run above L_vortex unstable, one at
+/// 0.6 L_vortex stable) belongs to the physics tests.
+#include <optional>
+#include <string>
+
+#include "granmix/analysis/spectra.hpp"
+#include "granmix/core/scene.hpp"
+
+namespace granmix::analysis {
+
+struct DetectorSettings {
+  int low_n2 = 1;             ///< shells n2 <= low_n2 are the lowest; >= 1, and a higher shell must be recorded
+  double dominance = 3.0;     ///< F > 1
+  double window_cpp = 50;     ///< final growth window, cpp > 0
+  double skip_cpp = 20;       ///< HCS transient excluded, cpp >= 0
+  double growth_sigma = 3.0;  ///< significance of the growth slope, > 0
+  int min_records = 5;        ///< records needed inside the window, >= 3
+
+  /// From scene.analysis (low_n2, dominance, window_cpp, growth_sigma) and scene.run.skip_cpp.
+  static DetectorSettings from_scene(const core::Scene& scene);
+  /// Throws core::InputError naming the field, value and allowed range.
+  void validate() const;
+};
+
+enum class Verdict { stable, unstable, undetermined };
+/// "stable", "unstable", "undetermined".
+const char* to_string(Verdict v);
+
+/// Growth and dominance of one family of shells (transverse or density) over the final window.
+struct ShellTrend {
+  double dominance_ratio = 0;   ///< mean_window E_low / max_high mean_window E
+  double slope_per_cpp = 0;     ///< d ln E_low / d cpp over the window
+  double slope_error = 0;       ///< its standard error (correlation-inflated)
+  bool dominates = false;
+  bool growing = false;
+  std::optional<double> onset_cpp;  ///< first time of persistent dominance (only when dominates && growing)
+};
+
+struct DetectorResult {
+  Verdict verdict = Verdict::undetermined;
+  std::string reason;            ///< one line explaining the verdict
+  double window_begin_cpp = 0, window_end_cpp = 0;
+  int records_in_window = 0;
+  ShellTrend transverse;         ///< the vortex test
+  ShellTrend density;            ///< the same test on E_density (clusters)
+  std::optional<double> vortex_onset_cpp;   ///< = transverse.onset_cpp when unstable
+  std::optional<double> cluster_onset_cpp;  ///< = density.onset_cpp when the density modes grow
+  bool clusters() const { return density.dominates && density.growing; }
+};
+
+/// Judge one run. Records must be in increasing cpp and carry one entry per shell of the series.
+/// Throws core::InputError for invalid settings, mismatched records, or no shell above low_n2.
+DetectorResult detect_vortex(const ModeSeries& series, const DetectorSettings& settings);
+
+}  // namespace granmix::analysis

@@ -1,0 +1,67 @@
+#pragma once
+/// \file run.hpp
+/// The run driver shared by both engines: sampling of observables into a time series, the
+/// summary figures of one run, and R independent replicates run in parallel on std::threads.
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "granmix/core/mixture.hpp"
+#include "granmix/core/scene.hpp"
+#include "granmix/engine/engine.hpp"
+
+namespace granmix::engine {
+
+/// Build the engine the scene asks for ("event"; "soft" is not available yet and throws
+/// core::InputError, as does any other kind). `seed` is the replicate's seed.
+std::unique_ptr<Engine> make_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
+
+/// Summary figures of one run (or, in ReplicateSummary, their mean and standard error).
+struct Summary {
+  double T1_over_T2 = 1;                 ///< mean over samples with cpp >= skip_cpp of T_1/T_2 (1 for s = 1)
+  double cooling_rate_per_cpp = 0;       ///< -d ln T_unscaled / dC, least-squares slope over samples after skip_cpp
+  double collision_rate_over_enskog = 0; ///< measured cpp per unscaled time / Enskog sum_ij x_i nu_ij(T_i), after skip
+  double wall_seconds = 0;               ///< wall time of the run (engine construction included)
+  double collisions = 0;                 ///< collisions executed after cooling started
+  double collisions_per_second = 0;      ///< collisions / wall time of the cooling part
+  double events_per_collision = 0;       ///< all events (stale, cell crossings) per collision
+};
+
+/// The time series and summary of one run.
+struct RunResult {
+  std::uint64_t seed = 0;
+  std::vector<Observables> series;  ///< samples at cpp = 0, sample_every_cpp, ..., run.cpp
+  Summary summary;
+};
+
+/// Mean and standard error (sample standard deviation / sqrt(R); NaN for R = 1) of a figure.
+struct MeanError {
+  double mean = 0;
+  double stderr_ = 0;
+};
+
+struct ReplicateSummary {
+  MeanError T1_over_T2, cooling_rate_per_cpp, collision_rate_over_enskog, wall_seconds, collisions,
+      collisions_per_second, events_per_collision;
+};
+
+struct ReplicateResult {
+  std::vector<RunResult> runs;  ///< in seed order: seed, seed + 1, ..., seed + R - 1
+  ReplicateSummary summary;
+};
+
+/// Summary figures of a finished series (exposed for tests and for engines' own drivers).
+/// Uses theory's chi_bmcsl at the box's realised density for the Enskog collision rate.
+Summary summarise(const core::Scene& scene, const core::BoxCount& box, const std::vector<Observables>& series);
+
+/// Run one replicate with `seed`: build the engine, sample every run.sample_every_cpp up to run.cpp.
+RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
+
+/// Run `replicates` independent replicates (seeds run.seed ... run.seed + R - 1) on `threads`
+/// std::threads (0: hardware concurrency; never more threads than replicates). The first
+/// exception of any replicate is rethrown after all threads have stopped.
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads);
+/// Same with scene.run.replicates and scene.run.threads.
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box);
+
+}  // namespace granmix::engine

@@ -1,0 +1,33 @@
+#pragma once
+/// \file soft.hpp
+/// The soft-sphere (Kokkos) engine's factory, free of Kokkos headers. Kokkos must be initialised
+/// (kernels::Runtime) before a soft engine is made and finalised only after it is destroyed.
+#include <cstdint>
+#include <memory>
+
+#include "granmix/core/mixture.hpp"
+#include "granmix/core/scene.hpp"
+#include "granmix/engine/engine.hpp"
+
+namespace granmix::engine {
+
+/// Soft-sphere engine on Kokkos's default execution space, from the same initial state as the
+/// event engine for the same seed (core::make_initial_state). Throws core::InputError for settings
+/// it refuses (a time step too large for the contact, a box smaller than twice the cutoff).
+std::unique_ptr<Engine> make_soft_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
+
+/// Extra figures of the soft engine (for --json): steps, particle-steps per second, largest
+/// overlap, threads, backend. Only valid for engines made by make_soft_engine.
+struct SoftStats {
+  std::uint64_t steps = 0;
+  double dt = 0;
+  double k = 0;                      ///< stiffness (same for every pair)
+  double max_overlap_over_sigma = 0; ///< largest delta/sigma_ij seen so far
+  double wall_seconds_stepping = 0;
+  int threads = 1;
+  std::string backend;
+  std::uint64_t list_builds = 0;
+};
+SoftStats soft_stats(const Engine& e);
+
+}  // namespace granmix::engine

@@ -1,0 +1,494 @@
+#pragma once
+/// \file soft_impl.hpp
+/// The soft-sphere engine as a class template on the Kokkos execution space (instantiated for
+/// the default space by make_soft_engine, and for each enabled backend by the tests). Host
+/// orchestration only: every loop over particles is a kernel of kernels/.
+///
+/// Step: kick_drift (with the rescaling factor of the last step) -> neighbour list rebuilt when a
+/// particle moved more than skin/2 -> contact_forces -> kick -> a one-thread "finalize" kernel
+/// that accumulates contacts, clocks and the next rescaling factor on the device. The host reads
+/// one scalar per step (the largest displacement) and the state View at checks and samples.
+#include <Kokkos_Core.hpp>
+#include <chrono>
+#include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "granmix/core/error.hpp"
+#include "granmix/core/initial_state.hpp"
+#include "granmix/engine/engine.hpp"
+#include "granmix/engine/soft.hpp"
+#include "granmix/physics/spring_dashpot.hpp"
+#include "kernels/contact.hpp"
+#include "kernels/integrate.hpp"
+#include "kernels/neighbor.hpp"
+
+namespace granmix::engine {
+
+/// State View layout (device doubles).
+struct SoftState {
+  enum : int { kScale = 0, kLnRatio, kTimeUnscaled, kTau, kTime, kEnergyElastic, kVirial, kT, kContacts };
+};
+
+class SoftEngineBase : public Engine {
+ public:
+  virtual SoftStats stats() const = 0;
+};
+
+template <class ExecSpace>
+class SoftEngine final : public SoftEngineBase {
+ public:
+  using Mem = typename ExecSpace::memory_space;
+  using Vec = Kokkos::View<double*, Mem>;
+
+  SoftEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, ExecSpace exec = ExecSpace())
+      : exec_(exec), scene_(scene), box_(box) {
+    const core::Snapshot init = core::make_initial_state(scene.mixture, box, seed);
+    setup(init);
+  }
+  /// Start from a given state (used by tests and to share a configuration with the event engine).
+  SoftEngine(const core::Scene& scene, const core::BoxCount& box, const core::Snapshot& init, ExecSpace exec = ExecSpace())
+      : exec_(exec), scene_(scene), box_(box) {
+    setup(init);
+  }
+
+  std::string kind() const override { return "soft"; }
+
+  void advance_to_cpp(double target) override {
+    if (!equilibrated_) equilibrate();
+    advance_counting(target, /*cooling=*/true);
+  }
+
+  /// Advance a fixed number of steps (tests, benchmarks).
+  void step_n(std::uint64_t n) {
+    for (std::uint64_t s = 0; s < n; ++s) step();
+    check();
+  }
+
+  Observables observe() const override {
+    const auto st = host_state();
+    const auto ks = host_kick();
+    Observables o;
+    const int S = S_;
+    o.time = st[SoftState::kTimeUnscaled];
+    o.tau = st[SoftState::kTau];
+    double contacts = 0;
+    o.collisions.assign(static_cast<std::size_t>(S * S), 0);
+    for (int a = 0; a < S; ++a)
+      for (int b = a; b < S; ++b) {
+        const double c = st[SoftState::kContacts + a * S + b] - contacts_at_start_[a * S + b];
+        contacts += c;
+        o.collisions[a * S + b] = o.collisions[b * S + a] = static_cast<std::uint64_t>(c + 0.5);
+      }
+    o.cpp = 2.0 * contacts / static_cast<double>(N_);
+    double ke = 0;
+    o.T_i.resize(S);
+    for (int s = 0; s < S; ++s) {
+      ke += ks[s];
+      o.T_i[s] = counts_[s] > 0 ? ks[s] / (3.0 * counts_[s]) : 0.0;
+    }
+    o.T = ke / (3.0 * N_);
+    o.lnT_unscaled = std::log(o.T) + st[SoftState::kLnRatio];
+    o.T_unscaled = std::exp(o.lnT_unscaled);
+    o.events = steps_;
+    o.virial = st[SoftState::kVirial];
+    o.min_gap = min_gap();
+    return o;
+  }
+
+  core::Snapshot snapshot() const override {
+    core::Snapshot s;
+    s.L = L_;
+    const auto st = host_state();
+    s.time = st[SoftState::kTime];
+    s.tau = st[SoftState::kTau];
+    s.cpp = observe().cpp;
+    auto copy = [](const Vec& v, std::vector<double>& out) {
+      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+      out.assign(h.data(), h.data() + h.extent(0));
+    };
+    copy(x_, s.x);
+    copy(y_, s.y);
+    copy(z_, s.z);
+    copy(vx_, s.vx);
+    copy(vy_, s.vy);
+    copy(vz_, s.vz);
+    auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), species_);
+    s.species.assign(hs.data(), hs.data() + hs.extent(0));
+    s.mass = scene_.mixture.mass;
+    s.diameter = scene_.mixture.diameter;
+    return s;
+  }
+
+  SoftStats stats() const override {
+    SoftStats st;
+    st.steps = steps_;
+    st.dt = dt_;
+    st.k = k_;
+    st.max_overlap_over_sigma = max_overlap_seen_;
+    st.wall_seconds_stepping = wall_;
+    st.threads = static_cast<int>(exec_.concurrency());
+    st.backend = ExecSpace::name();
+    st.list_builds = builds_;
+    return st;
+  }
+
+  double dt() const { return dt_; }
+  /// Elastic energy sum_pairs k delta^2/2 stored in the contacts at the last force evaluation.
+  double elastic_energy() const { return host_state()[SoftState::kEnergyElastic]; }
+  double stiffness() const { return k_; }
+  const kernels::NeighborList<Mem>& neighbor_list() const { return list_; }
+
+ private:
+  void setup(const core::Snapshot& init) {
+    const auto& m = scene_.mixture;
+    const auto& e = scene_.engine;
+    S_ = m.species();
+    N_ = static_cast<int>(init.size());
+    L_ = init.L;
+    counts_.assign(S_, 0.0);
+    for (int sp : init.species) counts_[sp] += 1.0;
+    rescale_ = scene_.run.rescale;
+    // Hardness and time step (physics/spring_dashpot.hpp): one k for all pairs from the target
+    // overlap at the initial mixture temperature; dt = shortest contact time / steps_per_contact.
+    double ke = 0;
+    for (int i = 0; i < N_; ++i)
+      ke += init.mass[init.species[i]] *
+            (init.vx[i] * init.vx[i] + init.vy[i] * init.vy[i] + init.vz[i] * init.vz[i]);
+    T0_ = ke / (3.0 * N_);
+    if (!(T0_ > 0) || !std::isfinite(T0_)) throw core::InputError("soft engine: the initial temperature must be positive and finite");
+    target_overlap_ = e.overlap;
+    k_ = physics::stiffness_for_overlap(T0_, e.overlap, m.sigma_ref());
+    double sigma_min = m.diameter[0];
+    for (double d : m.diameter) sigma_min = std::min(sigma_min, d);
+    skin_ = e.skin * sigma_min;
+    double tc_min = 1e300;
+    pairs_.sigma = Kokkos::View<double**, Mem>("granmix::soft::pair_sigma", S_, S_);
+    pairs_.k = Kokkos::View<double**, Mem>("granmix::soft::pair_k", S_, S_);
+    pairs_.gamma = Kokkos::View<double**, Mem>("granmix::soft::pair_gamma", S_, S_);
+    pairs_.cutoff = Kokkos::View<double**, Mem>("granmix::soft::pair_cutoff", S_, S_);
+    auto hs = Kokkos::create_mirror_view(pairs_.sigma), hk = Kokkos::create_mirror_view(pairs_.k),
+         hg = Kokkos::create_mirror_view(pairs_.gamma), hc = Kokkos::create_mirror_view(pairs_.cutoff);
+    gamma_cooling_.assign(S_ * S_, 0.0);
+    cut_min_ = 1e300;
+    double cut_max = 0;
+    for (int a = 0; a < S_; ++a)
+      for (int b = 0; b < S_; ++b) {
+        const double mij = m.reduced_mass(a, b), beta = physics::damping_ratio(m.alpha_ij(a, b));
+        hs(a, b) = m.sigma_ij(a, b);
+        hk(a, b) = k_;
+        gamma_cooling_[a * S_ + b] = 2.0 * beta * std::sqrt(k_ * mij);
+        hg(a, b) = gamma_cooling_[a * S_ + b];
+        hc(a, b) = m.sigma_ij(a, b) + skin_;
+        cut_min_ = std::min(cut_min_, hc(a, b));
+        cut_max = std::max(cut_max, hc(a, b));
+        tc_min = std::min(tc_min, physics::contact_time(k_, mij, beta));
+      }
+    dt_ = tc_min / e.steps_per_contact;
+    if (e.steps_per_contact < 10)
+      throw core::InputError("engine.steps_per_contact = " + std::to_string(e.steps_per_contact) +
+                             " gives a time step larger than the limit t_c/10 of the shortest contact (t_c = " +
+                             num(tc_min) + ")");
+    if (cut_max >= 0.5 * L_)
+      throw core::InputError("soft engine: the box side L = " + num(L_) + " must exceed twice the largest cutoff " +
+                             num(cut_max) + " (sigma_ij + skin); enlarge the box or reduce engine.skin");
+    Kokkos::deep_copy(pairs_.sigma, hs);
+    Kokkos::deep_copy(pairs_.k, hk);
+    Kokkos::deep_copy(pairs_.gamma, hg);
+    Kokkos::deep_copy(pairs_.cutoff, hc);
+
+    auto alloc = [&](const char* label) { return Vec(std::string(label), N_); };
+    x_ = alloc("granmix::soft::x");
+    y_ = alloc("granmix::soft::y");
+    z_ = alloc("granmix::soft::z");
+    vx_ = alloc("granmix::soft::vx");
+    vy_ = alloc("granmix::soft::vy");
+    vz_ = alloc("granmix::soft::vz");
+    ax_ = alloc("granmix::soft::ax");
+    ay_ = alloc("granmix::soft::ay");
+    az_ = alloc("granmix::soft::az");
+    xr_ = alloc("granmix::soft::x_ref");
+    yr_ = alloc("granmix::soft::y_ref");
+    zr_ = alloc("granmix::soft::z_ref");
+    species_ = Kokkos::View<int*, Mem>("granmix::soft::species", N_);
+    mass_ = Vec("granmix::soft::mass", S_);
+    auto put = [](const Vec& v, const std::vector<double>& src) {
+      auto h = Kokkos::create_mirror_view(v);
+      for (std::size_t i = 0; i < src.size(); ++i) h(i) = src[i];
+      Kokkos::deep_copy(v, h);
+    };
+    put(x_, init.x);
+    put(y_, init.y);
+    put(z_, init.z);
+    put(vx_, init.vx);
+    put(vy_, init.vy);
+    put(vz_, init.vz);
+    put(mass_, m.mass);
+    {
+      auto h = Kokkos::create_mirror_view(species_);
+      for (int i = 0; i < N_; ++i) h(i) = init.species[i];
+      Kokkos::deep_copy(species_, h);
+    }
+    state_ = Vec("granmix::soft::state", SoftState::kContacts + S_ * S_);
+    contact_sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
+    kick_sums_ = Vec("granmix::soft::kick_sums", kernels::kick_sum_count(S_));
+    max_overlap_ = Kokkos::View<double, Mem>("granmix::soft::max_overlap");
+    {
+      auto h = Kokkos::create_mirror_view(state_);
+      h(SoftState::kScale) = 1.0;
+      h(SoftState::kT) = T0_;
+      Kokkos::deep_copy(state_, h);
+    }
+    // Enskog-style reference frequency for tau: nu_H = (16 sqrt(pi)/5) n sigma12^2 sqrt(T/mbar)
+    const double n = N_ / (L_ * L_ * L_);
+    nuH_coef_ = 16.0 * std::sqrt(M_PI) / 5.0 * n * m.sigma_ref() * m.sigma_ref() / std::sqrt(m.mbar());
+    elastic_ = m.elastic();
+    rebuild();
+    forces();
+    kick_sums_now();
+    energy0_ = total_energy();
+    contacts_at_start_.assign(S_ * S_, 0.0);
+  }
+
+  static std::string num(double v) {
+    std::ostringstream s;
+    s.precision(6);
+    s << v;
+    return s.str();
+  }
+
+  void rebuild() {
+    kernels::bin_particles(exec_, x_, y_, z_, species_, S_, L_, cut_min_, bins_);
+    kernels::build_neighbor_list(exec_, x_, y_, z_, species_, pairs_.cutoff, L_, bins_, list_);
+    Kokkos::deep_copy(exec_, xr_, x_);
+    Kokkos::deep_copy(exec_, yr_, y_);
+    Kokkos::deep_copy(exec_, zr_, z_);
+    ++builds_;
+  }
+
+  void forces() {
+    kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, pairs_, list_, max_overlap_,
+                            L_, dt_, S_, contact_sums_);
+  }
+
+  void kick_sums_now() {
+    // Sums at the current velocities without changing them (zero-length kick).
+    kernels::kick(exec_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, 0.0, S_, kick_sums_);
+    finalize(0.0);
+  }
+
+  /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
+  void finalize(double dt) {
+    auto state = state_;
+    auto cs = contact_sums_;
+    auto ks = kick_sums_;
+    const int S = S_;
+    const double N = N_, T0 = T0_, coef = nuH_coef_;
+    const bool rescale = rescale_ && !equilibrating_;
+    Kokkos::parallel_for(
+        "granmix::soft::finalize", Kokkos::RangePolicy<ExecSpace>(exec_, 0, 1), KOKKOS_LAMBDA(const int) {
+          double ke = 0;
+          for (int s = 0; s < S; ++s) ke += ks(s);
+          const double T = ke / (3.0 * N);
+          state(SoftState::kT) = T;
+          if (dt > 0) {
+            for (int p = 0; p < S * S; ++p) state(SoftState::kContacts + p) += cs(p);
+            state(SoftState::kVirial) += cs(S * S + 1) * dt;
+            state(SoftState::kTau) += 0.5 * coef * sqrt(T) * dt;
+            state(SoftState::kTimeUnscaled) += dt * exp(-0.5 * state(SoftState::kLnRatio));
+            state(SoftState::kTime) += dt;
+          }
+          state(SoftState::kEnergyElastic) = cs(S * S);
+          if (rescale && T > 0) {
+            state(SoftState::kScale) = sqrt(T0 / T);
+            state(SoftState::kLnRatio) += log(T / T0);
+          } else {
+            state(SoftState::kScale) = 1.0;
+          }
+        });
+  }
+
+  void step() {
+    const double d2 = kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, xr_, yr_, zr_, state_,
+                                          SoftState::kScale, dt_, L_);
+    ++steps_;
+    if (!(d2 <= skin_ * skin_)) {
+      if (!std::isfinite(d2))
+        throw core::RunError("soft engine: a position became NaN or Inf at step " + std::to_string(steps_) +
+                             " (dt = " + num(dt_) + "); the contact is too stiff for the time step or the state blew up");
+      throw core::RunError("soft engine: a particle moved " + num(std::sqrt(d2)) + " > skin " + num(skin_) +
+                           " between neighbour-list rebuilds at step " + std::to_string(steps_) +
+                           "; raise engine.steps_per_contact or engine.skin");
+    }
+    if (4.0 * d2 > skin_ * skin_) rebuild();
+    forces();
+    kernels::kick(exec_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, dt_, S_, kick_sums_);
+    finalize(dt_);
+  }
+
+  std::vector<double> host_state() const {
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), state_);
+    return std::vector<double>(h.data(), h.data() + h.extent(0));
+  }
+  std::vector<double> host_kick() const {
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), kick_sums_);
+    return std::vector<double>(h.data(), h.data() + h.extent(0));
+  }
+
+  double total_energy() const {
+    const auto st = host_state();
+    const auto ks = host_kick();
+    double ke = 0;
+    for (int s = 0; s < S_; ++s) ke += ks[s];
+    return 0.5 * ke + st[SoftState::kEnergyElastic];
+  }
+
+  /// Checks against bad numerics (done every `check_every_` steps and at each sample).
+  void check() {
+    double worst;
+    Kokkos::deep_copy(worst, max_overlap_);
+    max_overlap_seen_ = std::max(max_overlap_seen_, worst);
+    const auto st = host_state();
+    const double T = st[SoftState::kT];
+    if (!std::isfinite(T))
+      throw core::RunError("soft engine: the temperature became NaN or Inf by step " + std::to_string(steps_));
+    const double limit = scene_.engine.overlap_limit * target_overlap_;
+    if (worst > limit) {
+      int pi = -1, pj = -1;
+      worst_pair(pi, pj);
+      throw core::RunError("soft engine: overlap delta/sigma_ij = " + num(worst) + " exceeds the limit " + num(limit) +
+                           " (engine.overlap_limit x engine.overlap) by step " + std::to_string(steps_) + ", pair (" +
+                           std::to_string(pi) + ", " + std::to_string(pj) +
+                           "); the contacts are too soft for these speeds (lower engine.overlap)");
+    }
+    if (elastic_ && !rescale_ && !equilibrating_) {
+      const double E = total_energy();
+      if (std::abs(E - energy0_) > energy_tolerance_ * std::abs(energy0_))
+        throw core::RunError("soft engine: total energy of an elastic run drifted by " +
+                             num((E - energy0_) / energy0_) + " (limit " + num(energy_tolerance_) + ") by step " +
+                             std::to_string(steps_) + "; raise engine.steps_per_contact");
+    }
+  }
+
+  /// The pair with the largest overlap (host, only on failure).
+  void worst_pair(int& pi, int& pj) const {
+    const core::Snapshot s = snapshot();
+    auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.offsets);
+    auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.neighbors);
+    double best = -1;
+    for (int i = 0; i < N_; ++i)
+      for (int e = off(i); e < off(i + 1); ++e) {
+        const int j = nb(e);
+        const double sig = scene_.mixture.sigma_ij(s.species[i], s.species[j]);
+        auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
+        const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
+                                   std::pow(mi(s.z[i] - s.z[j]), 2));
+        if ((sig - r) / sig > best) {
+          best = (sig - r) / sig;
+          pi = i;
+          pj = j;
+        }
+      }
+  }
+
+  double min_gap() const {
+    auto off = list_.offsets;
+    auto nb = list_.neighbors;
+    auto x = x_, y = y_, z = z_;
+    auto sp = species_;
+    auto sig = pairs_.sigma;
+    const double L = L_, invL = 1.0 / L_;
+    double g = 1e300;
+    Kokkos::parallel_reduce(
+        "granmix::soft::min_gap", Kokkos::RangePolicy<ExecSpace>(exec_, 0, N_),
+        KOKKOS_LAMBDA(const int i, double& m) {
+          for (int e = off(i); e < off(i + 1); ++e) {
+            const int j = nb(e);
+            const double rx = kernels::min_image(x(i) - x(j), L, invL), ry = kernels::min_image(y(i) - y(j), L, invL),
+                         rz = kernels::min_image(z(i) - z(j), L, invL);
+            const double gap = sqrt(rx * rx + ry * ry + rz * rz) - sig(sp(i), sp(j));
+            m = gap < m ? gap : m;
+          }
+        },
+        Kokkos::Min<double>(g));
+    return g;
+  }
+
+  double cpp_now() const {
+    const auto st = host_state();
+    double c = 0;
+    for (int p = 0; p < S_ * S_; ++p) c += st[SoftState::kContacts + p] - contacts_at_start_[p];
+    return 2.0 * c / N_;
+  }
+
+  /// Step until cpp (counted from the last reset) reaches target. Reads the state every chunk;
+  /// the chunk shrinks near the target (estimated from the measured contact rate).
+  void advance_counting(double target, bool /*cooling*/) {
+    const auto t0 = std::chrono::steady_clock::now();
+    double cpp = cpp_now();
+    std::uint64_t since = 0;
+    double rate = 0;  // cpp per step
+    const std::uint64_t start_steps = steps_;
+    const double start_cpp = cpp;
+    while (cpp < target) {
+      std::uint64_t chunk = check_every_;
+      if (rate > 0) {
+        const double need = (target - cpp) / rate;
+        chunk = static_cast<std::uint64_t>(std::max(1.0, std::min(static_cast<double>(check_every_), 0.9 * need)));
+      }
+      for (std::uint64_t s = 0; s < chunk; ++s) step();
+      since += chunk;
+      check();
+      cpp = cpp_now();
+      if (steps_ > start_steps) rate = (cpp - start_cpp) / static_cast<double>(steps_ - start_steps);
+      if (since > stall_steps_ && cpp == start_cpp)
+        throw core::RunError("soft engine: no contact in " + std::to_string(since) +
+                             " steps; the gas does not collide (box too dilute or velocities zero)");
+    }
+    wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  void equilibrate() {
+    equilibrated_ = true;
+    const double cpp_eq = scene_.run.equilibrate_cpp;
+    if (cpp_eq <= 0) return;
+    // Elastic: no damping during equilibration.
+    Kokkos::deep_copy(pairs_.gamma, 0.0);
+    equilibrating_ = true;
+    advance_counting(cpp_eq, false);
+    equilibrating_ = false;
+    auto hg = Kokkos::create_mirror_view(pairs_.gamma);
+    for (int a = 0; a < S_; ++a)
+      for (int b = 0; b < S_; ++b) hg(a, b) = gamma_cooling_[a * S_ + b];
+    Kokkos::deep_copy(pairs_.gamma, hg);
+    // Restart the counters and clocks: cooling starts now.
+    const auto st = host_state();
+    for (int p = 0; p < S_ * S_; ++p) contacts_at_start_[p] = st[SoftState::kContacts + p];
+    auto h = Kokkos::create_mirror_view(state_);
+    Kokkos::deep_copy(h, state_);
+    h(SoftState::kTau) = 0;
+    h(SoftState::kTimeUnscaled) = 0;
+    h(SoftState::kLnRatio) = 0.0;  // the unscaled temperature restarts from the current one
+    Kokkos::deep_copy(state_, h);
+  }
+
+  ExecSpace exec_;
+  core::Scene scene_;
+  core::BoxCount box_;
+  int S_ = 1, N_ = 0;
+  double L_ = 0, T0_ = 1, k_ = 0, dt_ = 0, skin_ = 0, cut_min_ = 0, target_overlap_ = 0, nuH_coef_ = 0;
+  bool rescale_ = true, elastic_ = false, equilibrated_ = false, equilibrating_ = false;
+  std::vector<double> counts_, gamma_cooling_, contacts_at_start_;
+  Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, xr_, yr_, zr_, mass_, state_, contact_sums_, kick_sums_;
+  Kokkos::View<int*, Mem> species_;
+  Kokkos::View<double, Mem> max_overlap_;
+  kernels::PairTables<Mem> pairs_;
+  kernels::CellBins<Mem> bins_;
+  kernels::NeighborList<Mem> list_;
+  std::uint64_t steps_ = 0, builds_ = 0;
+  std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
+  double max_overlap_seen_ = 0, wall_ = 0, energy0_ = 0, energy_tolerance_ = 1e-3;
+};
+
+}  // namespace granmix::engine

@@ -1,0 +1,32 @@
+#pragma once
+/// \file array_reduce.hpp
+/// Array-sum reductions written once for Kokkos 3.4 (volatile join) and 4.x (plain join):
+/// derive a functor from ArraySum<Derived> and give it `void contribute(int i, double* sums) const`.
+#include <Kokkos_Core.hpp>
+
+namespace granmix::kernels {
+
+template <class Derived>
+struct ArraySum {
+  using value_type = double[];
+  unsigned value_count;
+
+  explicit ArraySum(unsigned n) : value_count(n) {}
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type sums) const {
+    static_cast<const Derived*>(this)->contribute(i, sums);
+  }
+  KOKKOS_INLINE_FUNCTION void init(value_type sums) const {
+    for (unsigned k = 0; k < value_count; ++k) sums[k] = 0.0;
+  }
+  KOKKOS_INLINE_FUNCTION void join(value_type dst, const value_type src) const {
+    for (unsigned k = 0; k < value_count; ++k) dst[k] += src[k];
+  }
+#if KOKKOS_VERSION < 40000
+  KOKKOS_INLINE_FUNCTION void join(volatile value_type dst, const volatile value_type src) const {
+    for (unsigned k = 0; k < value_count; ++k) dst[k] += src[k];
+  }
+#endif
+};
+
+}  // namespace granmix::kernels

@@ -1,0 +1,255 @@
+/// \file modes.cpp
+/// Transverse autocorrelations, their decay rates, and the zeta0*/eta* straight-line fit.
+#include "granmix/analysis/modes.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <sstream>
+
+#include "granmix/core/error.hpp"
+
+namespace granmix::analysis {
+
+namespace {
+using core::InputError;
+constexpr double kPi = 3.14159265358979323846264338328;
+
+/// Unweighted least-squares slope of y against x.
+double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
+  const auto n = static_cast<double>(x.size());
+  double mx = 0, my = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    mx += x[i];
+    my += y[i];
+  }
+  mx /= n;
+  my /= n;
+  double sxx = 0, sxy = 0;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    sxx += (x[i] - mx) * (x[i] - mx);
+    sxy += (x[i] - mx) * (y[i] - my);
+  }
+  return sxx > 0 ? sxy / sxx : 0.0;
+}
+
+void check(bool ok, const std::string& field, double v, const char* range) {
+  if (ok) return;
+  std::ostringstream os;
+  os << "relaxation: " << field << " = " << v << ", need " << range;
+  throw InputError(os.str());
+}
+}  // namespace
+
+double ReducedUnits::reduced_k(double k) const {
+  return k * sigma12 * 5.0 / (8.0 * std::sqrt(kPi) * n_sigma12_cubed);
+}
+
+ReducedUnits ReducedUnits::from_theory(const theory::MixtureParams& mix, const theory::Prediction& pred) {
+  ReducedUnits u;
+  u.n_sigma12_cubed = pred.n_sigma12_cubed;
+  u.sigma12 = std::cbrt(pred.n_sigma12_cubed / pred.n);
+  double speed = 0;
+  for (int i = 0; i < mix.species(); ++i) {
+    const auto si = static_cast<std::size_t>(i);
+    const double x = mix.species() == 1 ? 1.0 : mix.fraction[si];
+    speed += x * std::sqrt(8.0 * pred.gamma(i) / (kPi * mix.mass[si]));
+  }
+  u.mean_free_path = speed / pred.cpp_rate_T1;
+  return u;
+}
+
+RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const RelaxationSettings& st) {
+  check(u.sigma12 > 0 && std::isfinite(u.sigma12), "units.sigma12", u.sigma12, "> 0");
+  check(u.n_sigma12_cubed > 0 && std::isfinite(u.n_sigma12_cubed), "units.n_sigma12_cubed", u.n_sigma12_cubed, "> 0");
+  check(u.mean_free_path > 0 && std::isfinite(u.mean_free_path), "units.mean_free_path", u.mean_free_path, "> 0");
+  check(st.skip_cpp >= 0, "skip_cpp", st.skip_cpp, ">= 0");
+  check(st.max_k_mfp > 0, "max_k_mfp", st.max_k_mfp, "> 0");
+  check(st.first_lag >= 0, "first_lag", st.first_lag, ">= 0");
+  check(st.min_correlation > 0 && st.min_correlation < 1, "min_correlation", st.min_correlation, "in (0, 1)");
+  check(st.noise_sigma >= 0, "noise_sigma", st.noise_sigma, ">= 0");
+  check(st.min_fit_lags >= 2, "min_fit_lags", st.min_fit_lags, ">= 2");
+  check(st.blocks >= 4, "blocks", st.blocks, ">= 4");
+  check(st.max_lag >= 0, "max_lag", st.max_lag, ">= 0");
+  check(s.L > 0, "series.L", s.L, "> 0");
+  const std::size_t nvp = 2 * s.vectors.size();
+  for (const auto& r : s.records)
+    if (r.w_perp.size() != nvp) throw InputError("relaxation: a record's w_perp does not match the series' vectors");
+
+  RelaxationFit fit;
+  std::size_t first = 0;
+  while (first < s.records.size() && s.records[first].cpp < st.skip_cpp) ++first;
+  const std::size_t R = s.records.size() - first;
+  fit.records_used = static_cast<int>(R);
+  const auto B = static_cast<std::size_t>(st.blocks);
+  if (R < 4 * B) {
+    fit.note = "too few records after skip_cpp: " + std::to_string(R) + ", need >= 4 x blocks = " +
+               std::to_string(4 * B);
+    return fit;
+  }
+  const std::size_t lag_cap = st.max_lag > 0 ? std::min<std::size_t>(static_cast<std::size_t>(st.max_lag), R - 1) : R / 4;
+  auto rec = [&](std::size_t t) -> const ModeRecord& { return s.records[first + t]; };
+  auto block_of = [&](std::size_t t) { return std::min(B - 1, t * B / R); };
+
+  for (std::size_t sh = 0; sh < s.shells.size(); ++sh) {
+    ShellRate out;
+    out.n2 = s.shells[sh];
+    std::vector<std::size_t> idx;  // w_perp indices of this shell
+    for (std::size_t v = 0; v < s.vectors.size(); ++v)
+      if (static_cast<std::size_t>(s.shell_of_vector[v]) == sh) {
+        idx.push_back(2 * v);
+        idx.push_back(2 * v + 1);
+      }
+    out.series = static_cast<int>(idx.size());
+    out.k = 2.0 * kPi * std::sqrt(static_cast<double>(out.n2)) / s.L;
+    out.k_reduced = u.reduced_k(out.k);
+    out.k_mfp = out.k * u.mean_free_path;
+
+    // Sums per block and lag, lags examined until c falls below min_correlation (or the cap).
+    std::vector<double> S0(B, 0.0), N0(B, 0.0);
+    double S0t = 0, N0t = 0;
+    std::vector<double> jk0(B);
+    std::vector<std::vector<double>> jk_c;  // [lag][block] jackknife c
+    for (std::size_t l = 0; l <= lag_cap; ++l) {
+      std::vector<double> Sb(B, 0.0), Nb(B, 0.0);
+      for (std::size_t t = 0; t + l < R; ++t) {
+        const auto& a = rec(t + l).w_perp;
+        const auto& b = rec(t).w_perp;
+        double acc = 0;
+        for (std::size_t q : idx) acc += a[q].real() * b[q].real() + a[q].imag() * b[q].imag();
+        const std::size_t bl = block_of(t);
+        Sb[bl] += acc;
+        Nb[bl] += static_cast<double>(idx.size());
+      }
+      double St = 0, Nt = 0;
+      for (std::size_t bl = 0; bl < B; ++bl) {
+        St += Sb[bl];
+        Nt += Nb[bl];
+      }
+      if (l == 0) {
+        S0 = Sb;
+        N0 = Nb;
+        S0t = St;
+        N0t = Nt;
+      }
+      const double C0 = S0t / N0t;
+      const double c = (St / Nt) / C0;
+      std::vector<double> cj(B);
+      double mean = 0;
+      for (std::size_t bl = 0; bl < B; ++bl) {
+        const double c0 = (S0t - S0[bl]) / (N0t - N0[bl]);
+        cj[bl] = ((St - Sb[bl]) / (Nt - Nb[bl])) / c0;
+        mean += cj[bl] / static_cast<double>(B);
+      }
+      double var = 0;
+      for (double v : cj) var += (v - mean) * (v - mean);
+      var *= static_cast<double>(B - 1) / static_cast<double>(B);
+      double lag_tau = 0;
+      for (std::size_t t = 0; t + l < R; ++t) lag_tau += rec(t + l).tau - rec(t).tau;
+      lag_tau /= static_cast<double>(R - l);
+      out.lag_tau.push_back(lag_tau);
+      out.c.push_back(c);
+      out.c_error.push_back(std::sqrt(var));
+      jk_c.push_back(std::move(cj));
+      if (c < st.min_correlation && l >= static_cast<std::size_t>(st.first_lag)) break;
+    }
+    // Fit range.
+    std::size_t l_end = static_cast<std::size_t>(st.first_lag);
+    std::size_t nfit = 0;
+    for (std::size_t l = static_cast<std::size_t>(st.first_lag); l < out.c.size(); ++l) {
+      if (!(out.c[l] >= st.min_correlation && out.c[l] >= st.noise_sigma * out.c_error[l])) break;
+      l_end = l;
+      ++nfit;
+    }
+    out.fit_lags = static_cast<int>(nfit);
+    if (static_cast<int>(nfit) < st.min_fit_lags) {
+      out.note = "only " + std::to_string(nfit) + " lags above the noise (records too sparse for this decay?)";
+      fit.shells.push_back(std::move(out));
+      continue;
+    }
+    std::vector<double> x, y;
+    for (std::size_t l = static_cast<std::size_t>(st.first_lag); l <= l_end; ++l) {
+      x.push_back(out.lag_tau[l]);
+      y.push_back(std::log(out.c[l]));
+    }
+    out.rate = ols_slope(x, y);
+    std::vector<double> rj(B);
+    double mean = 0;
+    bool ok = true;
+    for (std::size_t bl = 0; bl < B; ++bl) {
+      std::vector<double> yj;
+      for (std::size_t l = static_cast<std::size_t>(st.first_lag); l <= l_end; ++l) {
+        if (!(jk_c[l][bl] > 0)) ok = false;
+        yj.push_back(std::log(std::max(jk_c[l][bl], 1e-300)));
+      }
+      rj[bl] = ols_slope(x, yj);
+      mean += rj[bl] / static_cast<double>(B);
+    }
+    double var = 0;
+    for (double v : rj) var += (v - mean) * (v - mean);
+    out.rate_error = std::sqrt(var * static_cast<double>(B - 1) / static_cast<double>(B));
+    if (!ok || !(out.rate_error > 0)) {
+      out.note = "jackknife failed (a block's correlation is not positive in the fit range)";
+    } else if (out.k_mfp > st.max_k_mfp) {
+      out.note = "k l_mfp = " + std::to_string(out.k_mfp) + " > max_k_mfp = " + std::to_string(st.max_k_mfp);
+    } else {
+      out.used = true;
+    }
+    fit.shells.push_back(std::move(out));
+  }
+
+  // Weighted straight line s = a + b k_red^2; zeta0* = a, eta* = -2 b.
+  double Sw = 0, Sx = 0, Sy = 0, Sxx = 0, Sxy = 0;
+  int used = 0;
+  for (const auto& sh : fit.shells) {
+    if (!sh.used) continue;
+    const double w = 1.0 / (sh.rate_error * sh.rate_error);
+    const double x = sh.k_reduced * sh.k_reduced;
+    Sw += w;
+    Sx += w * x;
+    Sy += w * sh.rate;
+    Sxx += w * x * x;
+    Sxy += w * x * sh.rate;
+    ++used;
+  }
+  if (used < 2) {
+    fit.note = "fewer than two shells usable for the zeta0*/eta* fit";
+    return fit;
+  }
+  const double D = Sw * Sxx - Sx * Sx;
+  const double a = (Sxx * Sy - Sx * Sxy) / D, b = (Sw * Sxy - Sx * Sy) / D;
+  double var_a = Sxx / D, var_b = Sw / D, cov_ab = -Sx / D;
+  fit.chi2 = 0;
+  for (const auto& sh : fit.shells)
+    if (sh.used) {
+      const double r = (sh.rate - a - b * sh.k_reduced * sh.k_reduced) / sh.rate_error;
+      fit.chi2 += r * r;
+    }
+  fit.dof = used - 2;
+  if (fit.dof > 0 && fit.chi2 / fit.dof > 1.0) {
+    const double f = fit.chi2 / fit.dof;
+    var_a *= f;
+    var_b *= f;
+    cov_ab *= f;
+  }
+  fit.zeta0_star = a;
+  fit.zeta0_error = std::sqrt(var_a);
+  fit.eta_star = -2.0 * b;
+  fit.eta_error = 2.0 * std::sqrt(var_b);
+  fit.cov_zeta_eta = -2.0 * cov_ab;
+  if (!(fit.zeta0_star > 0 && fit.eta_star > 0)) {
+    fit.note = "fitted zeta0* or eta* not positive: no critical wave number";
+    return fit;
+  }
+  const double rz = fit.zeta0_error / fit.zeta0_star, re = fit.eta_error / fit.eta_star;
+  const double rc = fit.cov_zeta_eta / (fit.zeta0_star * fit.eta_star);
+  const double rel = 0.5 * std::sqrt(std::max(0.0, rz * rz + re * re - 2.0 * rc));  // d ln kc = (d ln zeta - d ln eta)/2
+  fit.kc = std::sqrt(2.0 * fit.zeta0_star / fit.eta_star);
+  fit.kc_error = fit.kc * rel;
+  fit.L_vortex_over_sigma12 = 5.0 * std::sqrt(kPi) / (4.0 * std::sqrt(2.0)) *
+                              std::sqrt(fit.eta_star / fit.zeta0_star) / u.n_sigma12_cubed;
+  fit.L_vortex_error = fit.L_vortex_over_sigma12 * rel;
+  fit.valid = true;
+  return fit;
+}
+
+}  // namespace granmix::analysis

@@ -1,0 +1,267 @@
+/// \file initial_state.cpp
+/// Random non-overlapping positions (insertion, then Monte-Carlo inflation when dense) and
+/// Maxwellian velocities. Method notes in include/granmix/core/initial_state.hpp.
+#include "granmix/core/initial_state.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "granmix/core/error.hpp"
+#include "granmix/core/rng.hpp"
+
+namespace granmix::core {
+
+namespace {
+
+std::string num(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+/// A cell grid for overlap queries (cell width >= the largest diameter; all pairs when the box
+/// has fewer than 3 cells per side).
+class Grid {
+ public:
+  Grid(double L, double smax, std::size_t n) : L_(L) {
+    M_ = static_cast<int>(std::floor(L / smax));
+    if (M_ < 3) M_ = 1;
+    w_ = L / M_;
+    head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
+    next_.assign(n, -1);
+    prev_.assign(n, -1);
+    cell_.assign(n, -1);
+  }
+  int cell_of(double x, double y, double z) const {
+    auto c = [&](double v) { return std::min(std::max(static_cast<int>(v / w_), 0), M_ - 1); };
+    return (c(z) * M_ + c(y)) * M_ + c(x);
+  }
+  void insert(int i, double x, double y, double z) {
+    const int c = cell_of(x, y, z);
+    cell_[i] = c;
+    prev_[i] = -1;
+    next_[i] = head_[c];
+    if (head_[c] >= 0) prev_[head_[c]] = i;
+    head_[c] = i;
+  }
+  void remove(int i) {
+    if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
+    else head_[cell_[i]] = next_[i];
+    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+    cell_[i] = -1;
+  }
+  /// Calls f(j) for every particle in the 27 cells around (x, y, z) (all particles if M < 3).
+  template <class F>
+  void neighbours(double x, double y, double z, F&& f) const {
+    if (M_ == 1) {
+      for (int j = head_[0]; j >= 0; j = next_[j]) f(j);
+      return;
+    }
+    const int c = cell_of(x, y, z);
+    const int cx = c % M_, cy = (c / M_) % M_, cz = c / (M_ * M_);
+    for (int dz = -1; dz <= 1; ++dz)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) {
+          const int k = (((cz + dz + M_) % M_) * M_ + (cy + dy + M_) % M_) * M_ + (cx + dx + M_) % M_;
+          for (int j = head_[k]; j >= 0; j = next_[j]) f(j);
+        }
+  }
+  double min_image(double d) const { return d - L_ * std::nearbyint(d / L_); }
+
+ private:
+  double L_, w_;
+  int M_;
+  std::vector<int> head_, next_, prev_, cell_;
+};
+
+struct Packing {
+  std::vector<double> x, y, z, d;  // positions and current diameters
+  std::vector<double> sigma;       // target diameters
+};
+
+double dist2(const Grid& g, const Packing& p, int j, double x, double y, double z) {
+  const double dx = g.min_image(x - p.x[j]), dy = g.min_image(y - p.y[j]), dz = g.min_image(z - p.z[j]);
+  return dx * dx + dy * dy + dz * dz;
+}
+
+/// Is a sphere of diameter di at (x, y, z) free of overlap with the placed particles (except self)?
+bool fits(const Grid& g, const Packing& p, int self, double x, double y, double z, double di) {
+  bool ok = true;
+  g.neighbours(x, y, z, [&](int j) {
+    if (!ok || j == self) return;
+    const double c = 0.5 * (di + p.d[j]);
+    if (dist2(g, p, j, x, y, z) < c * c) ok = false;
+  });
+  return ok;
+}
+
+/// Random sequential insertion of every particle in `order` at diameter scale lambda.
+bool insert_all(Grid& g, Packing& p, const std::vector<int>& order, double lambda, double L, Rng& rng,
+                int max_attempts) {
+  for (int i : order) {
+    const double di = lambda * p.sigma[i];
+    bool placed = false;
+    for (int a = 0; a < max_attempts && !placed; ++a) {
+      const double x = rng.uniform() * L, y = rng.uniform() * L, z = rng.uniform() * L;
+      if (fits(g, p, -1, x, y, z, di)) {
+        p.x[i] = x; p.y[i] = y; p.z[i] = z; p.d[i] = di;
+        g.insert(i, x, y, z);
+        placed = true;
+      }
+    }
+    if (!placed) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed, Snapshot& out) {
+  m.validate();
+  const int s = m.species();
+  if (static_cast<int>(box.N_i.size()) != s) throw InputError("initial state: box.N_i does not match the mixture");
+  if (!(box.phi_realised <= kPhiMaxInitial))
+    throw InputError("initial state: phi = " + num(box.phi_realised) + " is outside the allowed range (0, " +
+                     num(kPhiMaxInitial) + "]");
+  const double L = box.L;
+  const double smax = *std::max_element(m.diameter.begin(), m.diameter.end());
+  if (!(L > 2.0 * smax))
+    throw InputError("initial state: box side " + num(L) + " must exceed twice the largest diameter " + num(smax));
+  const std::size_t N = static_cast<std::size_t>(box.N);
+  out.L = L;
+  out.species.resize(N);
+  out.mass = m.mass;
+  out.diameter = m.diameter;
+  Packing p;
+  p.x.assign(N, 0.0); p.y.assign(N, 0.0); p.z.assign(N, 0.0); p.d.assign(N, 0.0);
+  p.sigma.resize(N);
+  {
+    std::size_t k = 0;
+    for (int a = 0; a < s; ++a)
+      for (std::int64_t c = 0; c < box.N_i[a]; ++c, ++k) {
+        out.species[k] = a;
+        p.sigma[k] = m.diameter[a];
+      }
+    if (k != N) throw InputError("initial state: box.N_i does not sum to box.N");
+  }
+  // large species first
+  std::vector<int> order(N);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return p.sigma[a] > p.sigma[b]; });
+
+  Rng rng(seed);
+  bool done = false;
+  if (box.phi_realised <= 0.30) {
+    Grid g(L, smax, N);
+    if (insert_all(g, p, order, 1.0, L, rng, 1000)) done = true;
+  }
+  if (!done) {
+    // reduced-size insertion at phi_0 = min(phi, 0.25), then MC inflation to the full sizes
+    const double lambda = std::min(1.0, std::cbrt(0.25 / box.phi_realised));
+    Grid g(L, smax, N);
+    std::fill(p.d.begin(), p.d.end(), 0.0);
+    if (!insert_all(g, p, order, lambda, L, rng, 100000))
+      throw RunError("initial state: insertion at reduced diameters failed (phi = " + num(box.phi_realised) + ")");
+    std::vector<double> step(N);
+    for (std::size_t i = 0; i < N; ++i) step[i] = 0.1 * p.sigma[i];
+    const int max_sweeps = 20000;
+    int sweep = 0;
+    for (; sweep < max_sweeps; ++sweep) {
+      bool all_full = true;
+      for (std::size_t n = 0; n < N; ++n) {
+        const int i = static_cast<int>(rng.below(N));
+        // hard-sphere Monte-Carlo move
+        double x = p.x[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+        double y = p.y[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+        double z = p.z[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+        x -= L * std::floor(x / L); y -= L * std::floor(y / L); z -= L * std::floor(z / L);
+        if (x >= L) x = 0.0;
+        if (y >= L) y = 0.0;
+        if (z >= L) z = 0.0;
+        if (fits(g, p, i, x, y, z, p.d[i])) {
+          g.remove(i);
+          p.x[i] = x; p.y[i] = y; p.z[i] = z;
+          g.insert(i, x, y, z);
+          step[i] = std::min(step[i] * 1.05, 0.5 * p.sigma[i]);
+        } else {
+          step[i] = std::max(step[i] * 0.95, 1e-4 * p.sigma[i]);
+        }
+        if (p.d[i] < p.sigma[i]) {
+          // grow by half the free room to the nearest neighbour (to full size if it fits)
+          double room = std::numeric_limits<double>::infinity();
+          g.neighbours(p.x[i], p.y[i], p.z[i], [&](int j) {
+            if (j == i) return;
+            room = std::min(room, 2.0 * std::sqrt(dist2(g, p, j, p.x[i], p.y[i], p.z[i])) - p.d[j]);
+          });
+          if (room >= p.sigma[i]) p.d[i] = p.sigma[i];
+          else p.d[i] = std::max(p.d[i], p.d[i] + 0.5 * (room - p.d[i]));
+        }
+      }
+      for (std::size_t i = 0; i < N && all_full; ++i) all_full = p.d[i] >= p.sigma[i];
+      if (all_full) break;
+    }
+    if (sweep >= max_sweeps)
+      throw RunError("initial state: Monte-Carlo inflation did not reach phi = " + num(box.phi_realised) + " in " +
+                     std::to_string(max_sweeps) + " sweeps");
+  }
+  out.x = std::move(p.x);
+  out.y = std::move(p.y);
+  out.z = std::move(p.z);
+}
+
+void maxwellian_velocities(std::uint64_t seed, double T, Snapshot& out) {
+  if (!(T > 0.0)) throw InputError("initial state: temperature must be > 0, got " + num(T));
+  const std::size_t N = out.species.size();
+  const int s = static_cast<int>(out.mass.size());
+  Rng rng(seed);
+  out.vx.resize(N); out.vy.resize(N); out.vz.resize(N);
+  std::vector<std::int64_t> count(static_cast<std::size_t>(s), 0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const double sd = std::sqrt(T / out.mass[out.species[i]]);
+    out.vx[i] = sd * rng.normal();
+    out.vy[i] = sd * rng.normal();
+    out.vz[i] = sd * rng.normal();
+    ++count[out.species[i]];
+  }
+  const bool per_species = *std::min_element(count.begin(), count.end()) >= 2;
+  // zero momentum: per species when possible (then each species can be set to T_i = T exactly)
+  std::vector<double> P(static_cast<std::size_t>(3 * s), 0.0), Ms(static_cast<std::size_t>(s), 0.0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const int a = per_species ? out.species[i] : 0;
+    const double m = out.mass[out.species[i]];
+    P[3 * a] += m * out.vx[i]; P[3 * a + 1] += m * out.vy[i]; P[3 * a + 2] += m * out.vz[i];
+    Ms[a] += m;
+  }
+  std::vector<double> ke(static_cast<std::size_t>(s), 0.0);
+  for (std::size_t i = 0; i < N; ++i) {
+    const int a = per_species ? out.species[i] : 0;
+    out.vx[i] -= P[3 * a] / Ms[a]; out.vy[i] -= P[3 * a + 1] / Ms[a]; out.vz[i] -= P[3 * a + 2] / Ms[a];
+    ke[a] += out.mass[out.species[i]] *
+             (out.vx[i] * out.vx[i] + out.vy[i] * out.vy[i] + out.vz[i] * out.vz[i]);
+  }
+  std::vector<double> f(static_cast<std::size_t>(s), 1.0);
+  if (per_species) {
+    for (int a = 0; a < s; ++a) f[a] = std::sqrt(3.0 * T * static_cast<double>(count[a]) / ke[a]);
+  } else {
+    f[0] = std::sqrt(3.0 * T * static_cast<double>(N) / ke[0]);
+  }
+  for (std::size_t i = 0; i < N; ++i) {
+    const double g = f[per_species ? out.species[i] : 0];
+    out.vx[i] *= g; out.vy[i] *= g; out.vz[i] *= g;
+  }
+}
+
+Snapshot make_initial_state(const Mixture& m, const BoxCount& box, std::uint64_t seed) {
+  Snapshot s;
+  random_positions(m, box, seed, s);
+  maxwellian_velocities(seed ^ 0x5bd1e9955bd1e995ULL, 1.0, s);
+  return s;
+}
+
+}  // namespace granmix::core

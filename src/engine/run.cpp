@@ -1,0 +1,185 @@
+/// \file run.cpp
+/// The shared run driver: sampling, summary figures, replicates on std::threads.
+#include "granmix/engine/run.hpp"
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "granmix/core/error.hpp"
+#include "granmix/engine/event.hpp"
+#include "granmix/theory/enskog.hpp"
+
+namespace granmix::engine {
+
+namespace {
+constexpr double kPi = 3.14159265358979323846;
+
+std::string num(double v) {
+  std::ostringstream o;
+  o.precision(6);
+  o << v;
+  return o.str();
+}
+
+MeanError mean_error(const std::vector<double>& v) {
+  MeanError m;
+  if (v.empty()) return m;
+  double s = 0.0;
+  for (double x : v) s += x;
+  m.mean = s / static_cast<double>(v.size());
+  if (v.size() < 2) {
+    m.stderr_ = std::numeric_limits<double>::quiet_NaN();
+    return m;
+  }
+  double q = 0.0;
+  for (double x : v) q += (x - m.mean) * (x - m.mean);
+  m.stderr_ = std::sqrt(q / static_cast<double>(v.size() - 1) / static_cast<double>(v.size()));
+  return m;
+}
+}  // namespace
+
+std::unique_ptr<Engine> make_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed) {
+  if (scene.engine.kind == "event") return std::make_unique<EventEngine>(scene, box, seed);
+  if (scene.engine.kind == "soft")
+    throw core::InputError("engine.kind = \"soft\": the soft-sphere engine is not available in this build yet");
+  throw core::InputError("engine.kind = \"" + scene.engine.kind + "\" is not one of \"event\", \"soft\"");
+}
+
+Summary summarise(const core::Scene& scene, const core::BoxCount& box, const std::vector<Observables>& series) {
+  Summary out;
+  const core::Mixture& m = scene.mixture;
+  const int s = m.species();
+  const double skip = scene.run.skip_cpp;
+  // Enskog cpp rate / nu_H at given partial temperatures (scale free: both go as sqrt(T)),
+  // at the realised density of the box.
+  theory::MixtureParams p;
+  p.mass = m.mass;
+  p.diameter = m.diameter;
+  p.fraction.resize(static_cast<std::size_t>(s));
+  for (int a = 0; a < s; ++a) p.fraction[a] = static_cast<double>(box.N_i[a]) / static_cast<double>(box.N);
+  p.alpha = Eigen::MatrixXd::Ones(s, s);
+  p.phi = box.phi_realised;
+  const double n = static_cast<double>(box.N) / (box.L * box.L * box.L);
+  const double sref = m.sigma_ref();
+  auto enskog_over_nuH = [&](const std::vector<double>& Ti, double T) {
+    Eigen::VectorXd t(s);
+    for (int a = 0; a < s; ++a) t[a] = Ti[a];
+    const Eigen::MatrixXd nu = theory::collision_rates(p, t);
+    double r = 0.0;
+    for (int a = 0; a < s; ++a)
+      for (int b = 0; b < s; ++b) r += p.fraction[a] * nu(a, b);
+    const double nuH = 16.0 * std::sqrt(kPi) / 5.0 * n * sref * sref * std::sqrt(T / m.mbar());
+    return r / nuH;
+  };
+  double sum_ratio = 0.0, cnt = 0.0, sx = 0, sy = 0, sxx = 0, sxy = 0, dC = 0.0, expected = 0.0;
+  for (std::size_t k = 0; k < series.size(); ++k) {
+    const Observables& o = series[k];
+    if (o.cpp + 1e-12 < skip) continue;
+    if (s >= 2 && o.T_i.size() >= 2 && o.T_i[1] > 0.0) sum_ratio += o.T_i[0] / o.T_i[1];
+    cnt += 1.0;
+    sx += o.cpp; sy += o.lnT_unscaled; sxx += o.cpp * o.cpp; sxy += o.cpp * o.lnT_unscaled;
+    if (k > 0 && series[k - 1].cpp + 1e-12 >= skip) {
+      // per interval: expected Enskog cpp = (rate/nu_H) * 2 dtau, at the interval's mean T_i/T
+      const Observables& a = series[k - 1];
+      std::vector<double> Ti(static_cast<std::size_t>(s));
+      for (int q = 0; q < s; ++q) Ti[q] = 0.5 * (a.T_i[q] / a.T + o.T_i[q] / o.T);
+      expected += enskog_over_nuH(Ti, 1.0) * 2.0 * (o.tau - a.tau);
+      dC += o.cpp - a.cpp;
+    }
+  }
+  out.T1_over_T2 = (s >= 2 && cnt > 0) ? sum_ratio / cnt : 1.0;
+  const double den = cnt * sxx - sx * sx;
+  out.cooling_rate_per_cpp = (cnt >= 2 && den > 0) ? -(cnt * sxy - sx * sy) / den : 0.0;
+  out.collision_rate_over_enskog = expected > 0 ? dC / expected : 0.0;
+  if (!series.empty()) {
+    std::uint64_t c = 0;
+    for (std::size_t q = 0; q < series.back().collisions.size(); ++q) c += series.back().collisions[q];
+    // collisions are stored s*s symmetric: count each unordered pair once
+    std::uint64_t diag = 0;
+    for (int a = 0; a < s; ++a) diag += series.back().collisions[static_cast<std::size_t>(a * s + a)];
+    out.collisions = static_cast<double>((c + diag) / 2);
+    out.events_per_collision = out.collisions > 0 ? static_cast<double>(series.back().events) / out.collisions : 0.0;
+  }
+  return out;
+}
+
+RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (!(scene.run.sample_every_cpp > 0.0))
+    throw core::InputError("run.sample_every_cpp = " + num(scene.run.sample_every_cpp) + " must be > 0");
+  if (!(scene.run.cpp >= 0.0)) throw core::InputError("run.cpp = " + num(scene.run.cpp) + " must be >= 0");
+  RunResult r;
+  r.seed = seed;
+  std::unique_ptr<Engine> e = make_engine(scene, box, seed);
+  const auto t1 = std::chrono::steady_clock::now();
+  r.series.push_back(e->observe());
+  const double every = scene.run.sample_every_cpp;
+  const long nsamples = static_cast<long>(std::ceil(scene.run.cpp / every - 1e-9));
+  for (long k = 1; k <= nsamples; ++k) {
+    const double target = std::min(scene.run.cpp, static_cast<double>(k) * every);
+    e->advance_to_cpp(target);
+    r.series.push_back(e->observe());
+  }
+  const auto t2 = std::chrono::steady_clock::now();
+  r.summary = summarise(scene, box, r.series);
+  r.summary.wall_seconds = std::chrono::duration<double>(t2 - t0).count();
+  const double cool = std::chrono::duration<double>(t2 - t1).count();
+  r.summary.collisions_per_second = cool > 0 ? r.summary.collisions / cool : 0.0;
+  return r;
+}
+
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads) {
+  if (replicates < 1) throw core::InputError("run.replicates = " + std::to_string(replicates) + " must be >= 1");
+  if (threads < 0) throw core::InputError("run.threads = " + std::to_string(threads) + " must be >= 0");
+  int nt = threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads;
+  nt = std::max(1, std::min(nt, replicates));
+  ReplicateResult out;
+  out.runs.resize(static_cast<std::size_t>(replicates));
+  std::atomic<int> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr first;
+  std::mutex mu;
+  auto worker = [&]() {
+    for (;;) {
+      const int r = next.fetch_add(1);
+      if (r >= replicates || failed.load()) return;
+      try {
+        out.runs[static_cast<std::size_t>(r)] = run_one(scene, box, scene.run.seed + static_cast<std::uint64_t>(r));
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(mu);
+        if (!first) first = std::current_exception();
+        failed = true;
+        return;
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+  for (auto& t : pool) t.join();
+  if (first) std::rethrow_exception(first);
+  auto collect = [&](double Summary::*f) {
+    std::vector<double> v;
+    for (const auto& r : out.runs) v.push_back(r.summary.*f);
+    return mean_error(v);
+  };
+  out.summary.T1_over_T2 = collect(&Summary::T1_over_T2);
+  out.summary.cooling_rate_per_cpp = collect(&Summary::cooling_rate_per_cpp);
+  out.summary.collision_rate_over_enskog = collect(&Summary::collision_rate_over_enskog);
+  out.summary.wall_seconds = collect(&Summary::wall_seconds);
+  out.summary.collisions = collect(&Summary::collisions);
+  out.summary.collisions_per_second = collect(&Summary::collisions_per_second);
+  out.summary.events_per_collision = collect(&Summary::events_per_collision);
+  return out;
+}
+
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box) {
+  return run_replicates(scene, box, scene.run.replicates, scene.run.threads);
+}
+
+}  // namespace granmix::engine

@@ -1,0 +1,18 @@
+// The soft-sphere engine on Kokkos's default execution space.
+#include "granmix/engine/soft_impl.hpp"
+
+namespace granmix::engine {
+
+std::unique_ptr<Engine> make_soft_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed) {
+  if (!Kokkos::is_initialized())
+    throw core::RunError("soft engine: Kokkos is not initialised (the program must hold a kernels::Runtime)");
+  return std::make_unique<SoftEngine<Kokkos::DefaultExecutionSpace>>(scene, box, seed);
+}
+
+SoftStats soft_stats(const Engine& e) {
+  const auto* s = dynamic_cast<const SoftEngineBase*>(&e);
+  if (!s) return {};
+  return s->stats();
+}
+
+}  // namespace granmix::engine

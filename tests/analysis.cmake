@@ -1,0 +1,4 @@
+# Analysis module: spectra, vortex detector, transverse relaxation rates (synthetic fields, no engine).
+granmix_add_unit_test(test_analysis_spectra test_analysis_spectra.cpp granmix_analysis)
+granmix_add_unit_test(test_analysis_detector test_analysis_detector.cpp granmix_analysis)
+granmix_add_unit_test(test_analysis_modes test_analysis_modes.cpp granmix_analysis)

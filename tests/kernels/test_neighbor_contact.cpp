@@ -1,0 +1,202 @@
+// Kernel tests of the soft-sphere engine on each enabled backend: the neighbour list equals the
+// brute-force O(N^2) list (size ratio 4), forces equal a brute-force O(N^2) evaluation, and the
+// trajectory on this backend equals the Serial one over 1000 steps.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <vector>
+
+#include "granmix/core/initial_state.hpp"
+#include "granmix/core/rng.hpp"
+#include "granmix/engine/soft_impl.hpp"
+#include "kernels/contact.hpp"
+#include "kernels/neighbor.hpp"
+#include "test_backend.hpp"
+
+namespace {
+using Vec = Kokkos::View<double*, TestMemSpace>;
+
+struct System {
+  int N = 0, S = 2;
+  double L = 0;
+  std::vector<double> x, y, z, vx, vy, vz, mass, diam;
+  std::vector<int> sp;
+};
+
+// Uniform random positions WITH overlaps (many contacts), Gaussian velocities, size ratio 4.
+System random_system(int N, double L, std::uint64_t seed) {
+  System s;
+  s.N = N;
+  s.L = L;
+  s.mass = {8.0, 1.0};
+  s.diam = {2.0, 0.5};
+  granmix::core::Rng r(seed);
+  for (int i = 0; i < N; ++i) {
+    s.x.push_back(r.uniform() * L);
+    s.y.push_back(r.uniform() * L);
+    s.z.push_back(r.uniform() * L);
+    s.vx.push_back(r.normal());
+    s.vy.push_back(r.normal());
+    s.vz.push_back(r.normal());
+    s.sp.push_back(i % 5 == 0 ? 0 : 1);
+  }
+  return s;
+}
+
+Vec to_device(const std::vector<double>& v, const char* label) {
+  Vec d(std::string(label), v.size());
+  auto h = Kokkos::create_mirror_view(d);
+  for (std::size_t i = 0; i < v.size(); ++i) h(i) = v[i];
+  Kokkos::deep_copy(d, h);
+  return d;
+}
+
+double mi(double d, double L) { return d - L * std::floor(d / L + 0.5); }
+}  // namespace
+
+TEST(SoftKernels, NeighborListEqualsBruteForce) {
+  const System s = random_system(1500, 14.0, 11);
+  const double skin = 0.15;
+  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+  Kokkos::View<int*, TestMemSpace> sp("sp", s.N);
+  Kokkos::View<double**, TestMemSpace> cut("cut", 2, 2);
+  {
+    auto h = Kokkos::create_mirror_view(sp);
+    for (int i = 0; i < s.N; ++i) h(i) = s.sp[i];
+    Kokkos::deep_copy(sp, h);
+    auto hc = Kokkos::create_mirror_view(cut);
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) hc(a, b) = 0.5 * (s.diam[a] + s.diam[b]) + skin;
+    Kokkos::deep_copy(cut, hc);
+  }
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  granmix::kernels::NeighborList<TestMemSpace> list;
+  const double cut_min = 0.5 + skin;
+  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, cut_min, bins);
+  EXPECT_GT(bins.nc, 10);  // cells sized by the small pair, not the large one (14/0.65 -> 21)
+  granmix::kernels::build_neighbor_list(TestExecSpace(), x, y, z, sp, cut, s.L, bins, list);
+  auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  long total = 0;
+  for (int i = 0; i < s.N; ++i) {
+    std::vector<int> ref;
+    for (int j = 0; j < s.N; ++j) {
+      if (j == i) continue;
+      const double c = 0.5 * (s.diam[s.sp[i]] + s.diam[s.sp[j]]) + skin;
+      const double r2 = std::pow(mi(s.x[i] - s.x[j], s.L), 2) + std::pow(mi(s.y[i] - s.y[j], s.L), 2) +
+                        std::pow(mi(s.z[i] - s.z[j], s.L), 2);
+      if (r2 < c * c) ref.push_back(j);
+    }
+    std::vector<int> got(nb.data() + off(i), nb.data() + off(i + 1));
+    ASSERT_EQ(got, ref) << "row " << i;  // exact: same set, rows sorted ascending
+    total += static_cast<long>(ref.size());
+  }
+  EXPECT_EQ(total, list.total);
+  EXPECT_GT(total, 3 * s.N);  // the test is not vacuous: ~3.4 neighbours per particle here
+}
+
+TEST(SoftKernels, ForcesEqualBruteForce) {
+  const System s = random_system(1200, 12.0, 5);
+  const double skin = 0.1, k = 2500.0;
+  const double alpha[2][2] = {{0.7, 0.8}, {0.8, 0.9}};
+  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+  auto vx = to_device(s.vx, "vx"), vy = to_device(s.vy, "vy"), vz = to_device(s.vz, "vz");
+  Vec ax("ax", s.N), ay("ay", s.N), az("az", s.N), mass = to_device(s.mass, "mass");
+  Kokkos::View<int*, TestMemSpace> sp("sp", s.N);
+  granmix::kernels::PairTables<TestMemSpace> pairs{Kokkos::View<double**, TestMemSpace>("sigma", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("k", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("gamma", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("cutoff", 2, 2)};
+  double gamma[2][2];
+  {
+    auto h = Kokkos::create_mirror_view(sp);
+    for (int i = 0; i < s.N; ++i) h(i) = s.sp[i];
+    Kokkos::deep_copy(sp, h);
+    auto hs = Kokkos::create_mirror_view(pairs.sigma), hk = Kokkos::create_mirror_view(pairs.k),
+         hg = Kokkos::create_mirror_view(pairs.gamma), hc = Kokkos::create_mirror_view(pairs.cutoff);
+    for (int a = 0; a < 2; ++a)
+      for (int b = 0; b < 2; ++b) {
+        const double mij = s.mass[a] * s.mass[b] / (s.mass[a] + s.mass[b]);
+        gamma[a][b] = 2.0 * granmix::physics::damping_ratio(alpha[a][b]) * std::sqrt(k * mij);
+        hs(a, b) = 0.5 * (s.diam[a] + s.diam[b]);
+        hk(a, b) = k;
+        hg(a, b) = gamma[a][b];
+        hc(a, b) = hs(a, b) + skin;
+      }
+    Kokkos::deep_copy(pairs.sigma, hs);
+    Kokkos::deep_copy(pairs.k, hk);
+    Kokkos::deep_copy(pairs.gamma, hg);
+    Kokkos::deep_copy(pairs.cutoff, hc);
+  }
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  granmix::kernels::NeighborList<TestMemSpace> list;
+  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
+  granmix::kernels::build_neighbor_list(TestExecSpace(), x, y, z, sp, pairs.cutoff, s.L, bins, list);
+  Kokkos::View<double, TestMemSpace> worst("worst");
+  Vec sums("sums", granmix::kernels::contact_sum_count(2));
+  granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, sp, mass, pairs, list, worst, s.L,
+                                   1e-4, 2, sums);
+  auto hax = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ax);
+  auto hay = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ay);
+  auto haz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), az);
+  auto hsum = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sums);
+  double fmax = 0, err = 0, energy = 0;
+  int contacts = 0;
+  for (int i = 0; i < s.N; ++i) {
+    double f[3] = {0, 0, 0};
+    for (int j = 0; j < s.N; ++j) {  // brute force, j ascending as in the sorted rows
+      if (j == i) continue;
+      const int a = s.sp[i], b = s.sp[j];
+      const double sig = 0.5 * (s.diam[a] + s.diam[b]);
+      const double r[3] = {mi(s.x[i] - s.x[j], s.L), mi(s.y[i] - s.y[j], s.L), mi(s.z[i] - s.z[j], s.L)};
+      const double d = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+      if (d >= sig) continue;
+      const double n[3] = {r[0] / d, r[1] / d, r[2] / d};
+      const double vn = (s.vx[i] - s.vx[j]) * n[0] + (s.vy[i] - s.vy[j]) * n[1] + (s.vz[i] - s.vz[j]) * n[2];
+      const double F = k * (sig - d) - gamma[a][b] * vn;
+      for (int c = 0; c < 3; ++c) f[c] += F * n[c];
+      if (i < j) {
+        energy += 0.5 * k * (sig - d) * (sig - d);
+        ++contacts;
+      }
+    }
+    const double m = s.mass[s.sp[i]];
+    const double got[3] = {hax(i) * m, hay(i) * m, haz(i) * m};
+    for (int c = 0; c < 3; ++c) {
+      fmax = std::max(fmax, std::abs(f[c]));
+      err = std::max(err, std::abs(got[c] - f[c]));
+    }
+  }
+  EXPECT_GT(contacts, s.N / 2);  // not vacuous: many overlapping pairs
+  // Same terms in the same order; only the division by m and the multiplication back differ,
+  // so the error is a few ulps of the largest force: 1e-12 relative to it.
+  EXPECT_LE(err, 1e-12 * fmax);
+  // The energy is a parallel sum of ~1e3 positive terms: reordering costs < 1e3 eps ~ 2e-13.
+  EXPECT_NEAR(hsum(4), energy, 1e-12 * energy);
+}
+
+#if defined(KOKKOS_ENABLE_SERIAL) && !defined(GRANMIX_TEST_BACKEND_SERIAL)
+TEST(SoftKernels, TrajectoryEqualsSerial) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
+  sc.engine.kind = "soft";
+  const auto box = granmix::core::box_for_count(sc.mixture, 600);
+  const auto init = granmix::core::make_initial_state(sc.mixture, box, 3);
+  granmix::engine::SoftEngine<TestExecSpace> a(sc, box, init);
+  granmix::engine::SoftEngine<Kokkos::Serial> b(sc, box, init);
+  a.step_n(1000);
+  b.step_n(1000);
+  const auto sa = a.snapshot(), sb = b.snapshot();
+  double err = 0;
+  for (std::size_t i = 0; i < sa.size(); ++i)
+    err = std::max({err, std::abs(mi(sa.x[i] - sb.x[i], sa.L)), std::abs(sa.vx[i] - sb.vx[i]),
+                    std::abs(sa.vz[i] - sb.vz[i])});
+  // Forces are summed in the same (sorted) order on both backends; only the per-species kinetic
+  // sums (a parallel reduction) differ in order, by ~1e-16 relative, which enters through the
+  // rescaling factor. 1000 steps (~2 collisions per particle) amplify that to well below 1e-9.
+  EXPECT_LT(err, 1e-9);
+  EXPECT_GT(a.observe().cpp, 0.1);  // there were collisions
+}
+#endif

@@ -1,0 +1,249 @@
+// Many-body checks of the event engine: conservation laws, no overlap, fast path against the
+// all-pairs reference, initial states, TC model and stall guard, driver and replicates.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+
+#include "granmix/core/error.hpp"
+#include "granmix/core/initial_state.hpp"
+#include "granmix/engine/event.hpp"
+#include "granmix/engine/run.hpp"
+#include "granmix/theory/enskog.hpp"
+
+using granmix::core::BoxCount;
+using granmix::core::Mixture;
+using granmix::core::Scene;
+using granmix::engine::EventEngine;
+
+namespace {
+bool full() {
+  const char* f = std::getenv("GRANMIX_FULL");
+  return f && std::string(f) == "1";
+}
+#define SKIP_UNLESS_FULL() \
+  if (!full()) GTEST_SKIP() << "full-size variant: set GRANMIX_FULL=1"
+
+Scene scene_for(const Mixture& m) {
+  Scene s;
+  s.mixture = m;
+  return s;
+}
+
+/// Largest |total momentum| relative to sum_i m_i |v_i|.
+double momentum_error(const EventEngine& e) {
+  double p[3];
+  e.momentum(p);
+  const auto sn = e.snapshot();
+  double scale = 0.0;
+  for (std::size_t i = 0; i < sn.size(); ++i)
+    scale += sn.mass[sn.species[i]] * std::sqrt(sn.vx[i] * sn.vx[i] + sn.vy[i] * sn.vy[i] + sn.vz[i] * sn.vz[i]);
+  return std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]) / scale;
+}
+
+/// Smallest gap in units of the pair's sigma_ij, from the snapshot by brute force (independent of the cells).
+double min_gap_over_sigma_brute(const granmix::core::Snapshot& s) {
+  double g = 1e300;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      auto mi = [&](double d) { return d - s.L * std::nearbyint(d / s.L); };
+      const double dx = mi(s.x[i] - s.x[j]), dy = mi(s.y[i] - s.y[j]), dz = mi(s.z[i] - s.z[j]);
+      const double sij = 0.5 * (s.diameter[s.species[i]] + s.diameter[s.species[j]]);
+      g = std::min(g, (std::sqrt(dx * dx + dy * dy + dz * dz) - sij) / sij);
+    }
+  return g;
+}
+
+// Every run is checked against overlap at its end: no pair closer than sigma_ij (1 - 1e-9).
+// 1e-9 is ~1e7 ulps of O(1) positions: far above round-off, far below any missed collision.
+constexpr double kOverlapTol = 1e-9;
+}  // namespace
+
+TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
+  // phi = 0.1 (insertion) and 0.5 (inflation), binary size ratio 3: no overlap at all (gap >= 0
+  // exactly up to the brute-force sqrt round-off, 1e-12), zero momentum (1e-12 relative), T_i = 1
+  // (exact by construction, 1e-12).
+  for (double phi : {0.1, 0.5}) {
+    const auto m = Mixture::binary(0.5, 2.0, 3.0, phi, 1, 1, 1);
+    const BoxCount box = granmix::core::box_for_count(m, 600);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto s = granmix::core::make_initial_state(m, box, 7);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    std::printf("initial state phi=%.2f N=600: %.3f s\n", phi, secs);
+    EXPECT_GE(min_gap_over_sigma_brute(s), -1e-12);
+    double p[3] = {0, 0, 0}, ke[2] = {0, 0}, n[2] = {0, 0}, scale = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double mm = s.mass[s.species[i]];
+      p[0] += mm * s.vx[i]; p[1] += mm * s.vy[i]; p[2] += mm * s.vz[i];
+      scale += mm * std::abs(s.vx[i]);
+      ke[s.species[i]] += mm * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+      n[s.species[i]] += 1;
+      EXPECT_TRUE(s.x[i] >= 0 && s.x[i] < s.L);
+    }
+    EXPECT_LT(std::abs(p[0]) / scale, 1e-12);
+    EXPECT_NEAR(ke[0] / (3 * n[0]), 1.0, 1e-12);
+    EXPECT_NEAR(ke[1] / (3 * n[1]), 1.0, 1e-12);
+  }
+}
+
+TEST(InitialState, ReplicatesDifferOnlyInSeed) {
+  const auto m = Mixture::monodisperse(0.2, 1.0);
+  const BoxCount box = granmix::core::box_for_count(m, 100);
+  const auto a = granmix::core::make_initial_state(m, box, 3), b = granmix::core::make_initial_state(m, box, 3),
+             c = granmix::core::make_initial_state(m, box, 4);
+  EXPECT_EQ(a.x, b.x);
+  EXPECT_EQ(a.vx, b.vx);
+  EXPECT_NE(a.x, c.x);
+}
+
+TEST(EventEngine, MomentumConservedAndNoOverlapBinaryRatio3) {
+  // Inelastic (alpha = 0.8), size ratio 3, mass ratio 2, phi = 0.2, with rescaling: 50 cpp.
+  // Momentum: each collision adds O(1e-16) relative round-off; 1e-12 relative over ~1.5e4
+  // collisions leaves a factor ~10 margin over a random-walk accumulation.
+  auto sc = scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.8, 0.8, 0.8));
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 600);
+  EventEngine e(sc, box, 11);
+  EXPECT_GT(e.cells_per_side(), 0);
+  e.advance_to_cpp(50);
+  EXPECT_LT(momentum_error(e), 1e-12);
+  EXPECT_GE(e.min_gap(), -kOverlapTol);
+  EXPECT_GE(min_gap_over_sigma_brute(e.snapshot()), -kOverlapTol);
+  const auto o = e.observe();
+  EXPECT_NEAR(o.cpp, 50.0, 2.0 / 600);
+  EXPECT_NEAR(o.T, 1.0, 0.6);  // rescaled to stay within [0.5, 1] of the initial T
+  EXPECT_LT(o.lnT_unscaled, -5.0);  // cooled by ~ exp(-50 * 0.12) unscaled
+}
+
+namespace {
+void elastic_energy(std::uint64_t collisions) {
+  // Elastic binary at phi = 0.2: energy to 1e-10 relative (round-off per collision ~1e-16,
+  // random walk over 1e6 collisions ~1e-13; 1e-10 is the bound).
+  auto sc = scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.2, 1, 1, 1));
+  sc.run.rescale = false;
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 1000);
+  EventEngine e(sc, box, 5);
+  const double E0 = e.kinetic_energy();
+  e.advance_collisions(collisions);
+  EXPECT_LT(std::abs(e.kinetic_energy() / E0 - 1.0), 1e-10);
+  EXPECT_LT(momentum_error(e), 1e-12);
+  EXPECT_GE(e.min_gap(), -kOverlapTol);
+}
+}  // namespace
+
+TEST(EventEngine, ElasticEnergyConserved) { elastic_energy(200000); }
+TEST(EventEngine, ElasticEnergyConserved_Full) {
+  SKIP_UNLESS_FULL();
+  elastic_energy(1000000);
+}
+
+TEST(EventEngine, FastPathMatchesReference) {
+  // 200 particles, binary, size ratio 3, phi = 0.3, alpha = 0.9, no rescaling: the first 10^4
+  // collisions (pairs and times) must agree. Collision times are computed from the pair state at
+  // max(t_i, t_j) only, so both modes do the same arithmetic and agree bitwise in practice;
+  // 1e-9 (relative to the time) is the bound, far above round-off.
+  auto sc = scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.3, 0.9, 0.9, 0.9));
+  sc.run.rescale = false;
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 200);
+  const auto init = granmix::core::make_initial_state(sc.mixture, box, 21);
+  auto es_ref = sc.engine;
+  es_ref.reference = true;
+  EventEngine fast(sc.mixture, sc.engine, sc.run, init), ref(sc.mixture, es_ref, sc.run, init);
+  ASSERT_GT(fast.cells_per_side(), 0);
+  ASSERT_EQ(ref.cells_per_side(), 0);
+  fast.record_collisions(true);
+  ref.record_collisions(true);
+  fast.advance_collisions(10000);
+  ref.advance_collisions(10000);
+  const auto& a = fast.collision_log();
+  const auto& b = ref.collision_log();
+  ASSERT_EQ(a.size(), b.size());
+  std::size_t first_diff = a.size();
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k].i != b[k].i || a[k].j != b[k].j || std::abs(a[k].time - b[k].time) > 1e-9 * std::max(1.0, b[k].time)) {
+      first_diff = k;
+      break;
+    }
+  EXPECT_EQ(first_diff, a.size()) << "first differing collision " << first_diff;
+  EXPECT_GT(fast.events(), fast.collisions());  // the fast path also processed cell crossings
+  EXPECT_GE(fast.min_gap(), -kOverlapTol);
+  EXPECT_GE(ref.min_gap(), -kOverlapTol);
+}
+
+TEST(EventEngine, StallStopsWithRunError) {
+  // Three spheres on a line with alpha = 0.05 < 7 - 4 sqrt(3): 1D inelastic collapse, infinitely
+  // many collisions in finite time. With the TC model off the run must stop with RunError.
+  const auto m = Mixture::monodisperse(0.1, 0.05);
+  granmix::core::Snapshot s;
+  s.L = 20;
+  s.x = {5.0, 6.5, 8.0};
+  s.y = {5, 5, 5};
+  s.z = {5, 5, 5};
+  s.vx = {1, 0, -1};
+  s.vy = {0, 0, 0};
+  s.vz = {0, 0, 0};
+  s.species = {0, 0, 0};
+  granmix::core::EngineSettings es;
+  es.tc = 0;
+  granmix::core::RunSettings rs;
+  rs.rescale = false;
+  EventEngine e(m, es, rs, s);
+  EXPECT_THROW(e.advance_collisions(5000000), granmix::core::RunError);
+  // with the TC model on, the same set-up goes on: the collapse is broken by elastic collisions
+  // (the three spheres then cool towards rest, so only a few dozen collisions are meaningful)
+  es.tc = 1e-5;
+  EventEngine f(m, es, rs, s);
+  f.advance_collisions(30);
+  EXPECT_GT(f.observe().tc_elastic, 0u);
+  EXPECT_GE(f.min_gap(), -kOverlapTol);
+}
+
+namespace {
+void tc_prevents_collapse(double cpp) {
+  // alpha = 0.5, phi = 0.3, L = 3 L_vortex: clusters form fast; without a cure inelastic collapse
+  // stalls the run. With the default TC model the run reaches `cpp` with no overlap.
+  auto sc = scene_for(Mixture::monodisperse(0.3, 0.5));
+  const auto pred = granmix::theory::predict(granmix::theory::MixtureParams::monodisperse(0.3, 0.5));
+  const BoxCount box = granmix::core::box_for_side(sc.mixture, 3.0 * pred.L_vortex_over_sigma12);
+  std::printf("TC test: L_vortex = %.3f, N = %lld\n", pred.L_vortex_over_sigma12, static_cast<long long>(box.N));
+  EventEngine e(sc, box, 3);
+  const auto t0 = std::chrono::steady_clock::now();
+  e.advance_to_cpp(cpp);
+  const auto o = e.observe();
+  std::printf("TC test: %.0f cpp in %.2f s, tc_elastic = %llu of %llu collisions\n", cpp,
+              std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
+              static_cast<unsigned long long>(o.tc_elastic), static_cast<unsigned long long>(e.collisions()));
+  EXPECT_NEAR(o.cpp, cpp, 0.01);
+  EXPECT_GE(o.min_gap, -kOverlapTol);
+  EXPECT_LT(momentum_error(e), 1e-12);
+}
+}  // namespace
+
+TEST(EventEngine, TcModelPreventsCollapse) { tc_prevents_collapse(300); }
+TEST(EventEngine, TcModelPreventsCollapse_Full) {
+  SKIP_UNLESS_FULL();
+  tc_prevents_collapse(2000);
+}
+
+TEST(Driver, FactoryAndReplicates) {
+  auto sc = scene_for(Mixture::monodisperse(0.1, 0.9));
+  sc.run.cpp = 10;
+  sc.run.skip_cpp = 2;
+  sc.run.sample_every_cpp = 1;
+  sc.run.seed = 100;
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 300);
+  EXPECT_EQ(granmix::engine::make_engine(sc, box, 1)->kind(), "event");
+  auto soft = sc;
+  soft.engine.kind = "soft";
+  EXPECT_THROW(granmix::engine::make_engine(soft, box, 1), granmix::core::InputError);
+  const auto r = granmix::engine::run_replicates(sc, box, 3, 2);
+  ASSERT_EQ(r.runs.size(), 3u);
+  EXPECT_EQ(r.runs[2].seed, 102u);
+  EXPECT_EQ(r.runs[0].series.size(), 11u);
+  EXPECT_NEAR(r.runs[0].series.back().cpp, 10.0, 2.0 / 300);
+  // the same seed alone reproduces replicate 1 exactly (replicates differ only in seed)
+  const auto one = granmix::engine::run_one(sc, box, 101);
+  EXPECT_EQ(one.series.back().lnT_unscaled, r.runs[1].series.back().lnT_unscaled);
+  EXPECT_GT(r.summary.cooling_rate_per_cpp.mean, 0.0);
+  EXPECT_TRUE(std::isfinite(r.summary.cooling_rate_per_cpp.stderr_));
+}

@@ -1,0 +1,84 @@
+// The event engine against kinetic theory (granmix_theory): elastic Enskog collision rate and
+// homogeneous cooling (Haff cooling rate per collision, T1/T2 of the HCS). Every tolerance and
+// statistical error is stated where it is used; measured numbers are printed.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "granmix/engine/run.hpp"
+#include "granmix/theory/enskog.hpp"
+
+using granmix::core::BoxCount;
+using granmix::core::Mixture;
+using granmix::core::Scene;
+
+namespace {
+bool full() {
+  const char* f = std::getenv("GRANMIX_FULL");
+  return f && std::string(f) == "1";
+}
+
+granmix::engine::ReplicateResult run(const Mixture& m, const BoxCount& box, double cpp, double skip, int reps,
+                                     double equilibrate) {
+  Scene sc;
+  sc.mixture = m;
+  sc.run.cpp = cpp;
+  sc.run.skip_cpp = skip;
+  sc.run.sample_every_cpp = 1;
+  sc.run.seed = 1000;
+  sc.run.equilibrate_cpp = equilibrate;
+  return granmix::engine::run_replicates(sc, box, reps, 1);
+}
+
+void elastic_rate(const Mixture& m, const char* name) {
+  // N = 2000, 60 cpp after a 10 cpp skip, 2 replicates: 2 x 6e4 collisions. The rate is a count
+  // of nearly independent collisions, so its relative statistical error is ~1/sqrt(1.2e5) = 0.3 %
+  // (the replicate standard error printed below confirms it), well below the 2 % tolerance.
+  // Systematic: BMCSL contact values are within ~0.5 % of simulation at phi = 0.2.
+  const BoxCount box = granmix::core::box_for_count(m, 2000);
+  const auto r = run(m, box, 70, 10, 2, 0);
+  const auto& f = r.summary.collision_rate_over_enskog;
+  std::printf("[%s] elastic collision rate / Enskog(BMCSL) = %.4f +- %.4f\n", name, f.mean, f.stderr_);
+  EXPECT_NEAR(f.mean, 1.0, 0.02);
+}
+}  // namespace
+
+TEST(EventPhysics, ElasticCollisionRateMonodisperse) { elastic_rate(Mixture::monodisperse(0.2, 1.0), "mono"); }
+TEST(EventPhysics, ElasticCollisionRateBinary) {
+  elastic_rate(Mixture::binary(0.5, 2.0, 2.0, 0.2, 1, 1, 1), "binary x1=0.5 m1/m2=2 s1/s2=2");
+}
+
+namespace {
+void cooling(const Mixture& m, const granmix::theory::MixtureParams& tp, const char* name, int reps, double cpp) {
+  const auto pred = granmix::theory::predict(tp);
+  // L = 0.6 L_vortex: stable against vortices, and large enough that N ~ 1000.
+  const BoxCount box = granmix::core::box_for_side(m, 0.6 * pred.L_vortex_over_sigma12);
+  // 10 cpp elastic equilibration (equilibrium pair structure), 20 cpp HCS transient skipped.
+  const auto r = run(m, box, cpp, 20, reps, 10);
+  const auto& c = r.summary.cooling_rate_per_cpp;
+  const auto& g = r.summary.T1_over_T2;
+  const auto& q = r.summary.collision_rate_over_enskog;
+  std::printf("[%s] N=%lld L/Lv=0.6 reps=%d cpp=%.0f\n", name, static_cast<long long>(box.N), reps, cpp);
+  std::printf("[%s] cooling per cpp: MD %.5f +- %.5f, theory %.5f, ratio %.4f\n", name, c.mean, c.stderr_,
+              pred.cooling_rate_per_cpp, c.mean / pred.cooling_rate_per_cpp);
+  std::printf("[%s] T1/T2: MD %.4f +- %.4f, theory %.4f, ratio %.4f\n", name, g.mean, g.stderr_, pred.T1_over_T2,
+              g.mean / pred.T1_over_T2);
+  std::printf("[%s] collision rate / Enskog: %.4f +- %.4f\n", name, q.mean, q.stderr_);
+  // 3 % tolerance (the issue's). The replicate standard errors (printed) are ~0.1-0.3 %.
+  EXPECT_NEAR(c.mean / pred.cooling_rate_per_cpp, 1.0, 0.03);
+  EXPECT_NEAR(g.mean / pred.T1_over_T2, 1.0, 0.03);
+}
+}  // namespace
+
+TEST(EventPhysics, HaffCoolingMonodisperse) {
+  cooling(Mixture::monodisperse(0.1, 0.9), granmix::theory::MixtureParams::monodisperse(0.1, 0.9), "mono a=0.9",
+          full() ? 12 : 4, full() ? 300 : 120);
+}
+TEST(EventPhysics, HcsBinary) {
+  cooling(Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8),
+          granmix::theory::MixtureParams::binary(0.5, 4.0, 1.0, 0.1, 0.8), "binary x1=0.5 m1/m2=4 a=0.8",
+          full() ? 48 : 16, full() ? 400 : 200);
+}

@@ -1,0 +1,111 @@
+// The vortex detector on synthetic time series of shell spectra.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <functional>
+
+#include "granmix/analysis/detector.hpp"
+#include "granmix/core/error.hpp"
+#include "granmix/core/rng.hpp"
+
+namespace ga = granmix::analysis;
+using granmix::core::Rng;
+
+namespace {
+/// Shells 1..4 recorded every 1 cpp from 0 to `end`; E = mean(t) x (1 + rel_noise x normal), clipped > 0.
+ga::ModeSeries series(double end, const std::function<double(int shell, double cpp)>& perp,
+                      const std::function<double(int shell, double cpp)>& density, double rel_noise,
+                      std::uint64_t seed) {
+  Rng rng(seed);
+  ga::ModeRecorder rec(4, 10.0, 1000);
+  ga::ModeSeries s = rec.make_series();
+  for (double c = 0; c <= end + 1e-9; c += 1.0) {
+    ga::ModeRecord r;
+    r.cpp = c;
+    r.tau = 0.25 * c;
+    for (int i = 0; i < 4; ++i) {
+      r.E_perp.push_back(std::max(1e-3, perp(i, c) * (1 + rel_noise * rng.normal())));
+      r.E_par.push_back(1.0);
+      r.E_density.push_back(std::max(1e-3, density(i, c) * (1 + rel_noise * rng.normal())));
+    }
+    s.records.push_back(r);
+  }
+  return s;
+}
+double flat(int, double) { return 1.0; }
+}  // namespace
+
+TEST(AnalysisDetector, FlatSpectrumIsStable) {
+  // Relative noise 0.41: one record of shell 1 of a stable gas (mean of 6 unit exponentials).
+  const auto s = series(300, flat, flat, 0.41, 1);
+  const auto r = ga::detect_vortex(s, ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::stable) << r.reason;
+  EXPECT_FALSE(r.vortex_onset_cpp.has_value());
+  EXPECT_FALSE(r.clusters());
+  EXPECT_EQ(r.records_in_window, 51);  // cpp 250..300
+}
+
+TEST(AnalysisDetector, GrowingLowestShellIsUnstableWithTheRightOnset) {
+  // E_perp(1) = 1 + exp(2 g (t - 100)) with g = 0.04 per cpp (amplitude growth, methods.md §2 at alpha = 0.8,
+  // L ~ 1.25 L_c), higher shells flat at 1. Noiseless onset of dominance by F = 3: exp(2 g (t - 100)) = 2,
+  // t* = 100 + ln 2 / (2 g) = 108.66 cpp.
+  const double g = 0.04;
+  auto perp = [g](int i, double c) { return i == 0 ? 1.0 + std::exp(2 * g * (c - 100)) : 1.0; };
+  // Relative noise 0.1 (a long-run or larger-system average): the instantaneous ratio then crosses 3 within
+  // about ln(1.3)/(d ln E1/dt ~ 0.053) ~ 5 cpp of t*; tolerance 8 cpp.
+  const auto s = series(300, perp, flat, 0.1, 2);
+  const auto r = ga::detect_vortex(s, ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
+  ASSERT_TRUE(r.vortex_onset_cpp.has_value());
+  EXPECT_NEAR(*r.vortex_onset_cpp, 100 + std::log(2.0) / (2 * g), 8.0);
+  // Over the window the slope of ln E1 is 2 g = 0.08 per cpp (the +1 is negligible there): 5 % (noise
+  // 0.1 per record over 51 records gives a slope error ~ 0.1 / (51^0.5 x 15) ~ 1e-3).
+  EXPECT_NEAR(r.transverse.slope_per_cpp, 2 * g, 0.05 * 2 * g);
+  EXPECT_FALSE(r.clusters());
+}
+
+TEST(AnalysisDetector, DominantButSaturatedIsStableAndFlagged) {
+  auto perp = [](int i, double) { return i == 0 ? 50.0 : 1.0; };
+  const auto r = ga::detect_vortex(series(300, perp, flat, 0.1, 3), ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::stable);
+  EXPECT_TRUE(r.transverse.dominates);
+  EXPECT_FALSE(r.transverse.growing);
+  EXPECT_NE(r.reason.find("saturated"), std::string::npos);
+}
+
+TEST(AnalysisDetector, GrowingDensityModesAreReportedAsClusters) {
+  auto perp = [](int i, double c) { return i == 0 ? 1.0 + std::exp(0.08 * (c - 100)) : 1.0; };
+  auto dens = [](int i, double c) { return i == 0 ? 1.0 + std::exp(0.05 * (c - 150)) : 1.0; };
+  const auto r = ga::detect_vortex(series(300, perp, dens, 0.1, 4), ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::unstable);
+  EXPECT_TRUE(r.clusters());
+  ASSERT_TRUE(r.cluster_onset_cpp.has_value());
+  // noiseless onset 150 + ln 2 / 0.05 = 163.9 cpp; slower growth than above, tolerance 12 cpp
+  EXPECT_NEAR(*r.cluster_onset_cpp, 150 + std::log(2.0) / 0.05, 12.0);
+}
+
+TEST(AnalysisDetector, ShortRunIsUndeterminedAndBadSettingsThrow) {
+  const auto s = series(60, flat, flat, 0.1, 5);  // < skip 20 + window 50
+  EXPECT_EQ(ga::detect_vortex(s, ga::DetectorSettings{}).verdict, ga::Verdict::undetermined);
+  ga::DetectorSettings d;
+  d.low_n2 = 4;  // no recorded shell above it
+  EXPECT_THROW(ga::detect_vortex(s, d), granmix::core::InputError);
+  d = {};
+  d.dominance = 0.5;
+  EXPECT_THROW(ga::detect_vortex(s, d), granmix::core::InputError);
+}
+
+TEST(AnalysisDetector, SettingsComeFromTheScene) {
+  granmix::core::Scene sc;
+  sc.analysis.dominance = 5;
+  sc.analysis.window_cpp = 80;
+  sc.analysis.low_n2 = 2;
+  sc.analysis.growth_sigma = 4;
+  sc.run.skip_cpp = 30;
+  const auto d = ga::DetectorSettings::from_scene(sc);
+  EXPECT_EQ(d.dominance, 5);
+  EXPECT_EQ(d.window_cpp, 80);
+  EXPECT_EQ(d.low_n2, 2);
+  EXPECT_EQ(d.growth_sigma, 4);
+  EXPECT_EQ(d.skip_cpp, 30);
+}
