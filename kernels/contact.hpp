@@ -26,13 +26,13 @@ inline unsigned contact_sum_count(int S) { return static_cast<unsigned>(S * S + 
 
 template <class PosView, class SpeciesView, class MassView, class MemSpace>
 struct ContactForces : ArraySum<ContactForces<PosView, SpeciesView, MassView, MemSpace>> {
-  PosView x, y, z, vx, vy, vz, ax, ay, az;
+  PosView x, y, z, vx, vy, vz, ax, ay, az, bx, by, bz;
   SpeciesView species;
   MassView mass;
   PairTables<MemSpace> pairs;
   Kokkos::View<int*, MemSpace> offsets, neighbors;
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
-  double L, invL, dt;
+  double L, invL, dt, half;
   int S;
 
   ContactForces(unsigned n) : ArraySum<ContactForces>(n) {}
@@ -47,18 +47,34 @@ struct ContactForces : ArraySum<ContactForces<PosView, SpeciesView, MassView, Me
       const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
                    rz = min_image(z(i) - z(j), L, invL);
       const double r2 = rx * rx + ry * ry + rz * rz;
-      if (r2 >= sig * sig) continue;
+      const double dvx = vx(i) - vx(j), dvy = vy(i) - vy(j), dvz = vz(i) - vz(j);
+      if (r2 >= sig * sig) {  // apart: only a pair about to touch (or just released) matters
+        const double h = 0.5 * dt * sqrt(dvx * dvx + dvy * dvy + dvz * dvz) * 1.01;
+        if (r2 >= (sig + h) * (sig + h)) continue;
+      }
       const double r = sqrt(r2), inv_r = 1.0 / r;
       const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
-      const double dvx = vx(i) - vx(j), dvy = vy(i) - vy(j), dvz = vz(i) - vz(j);
-      const double vn = dvx * nx + dvy * ny + dvz * nz;
+      // The dashpot sees the full-step velocity, predicted as v(t+dt/2) + a(t) dt/2 from the
+      // previous accelerations (b*): without it the damping lags by dt/2, a first-order error.
+      const double wx = dvx + (bx(i) - bx(j)) * half, wy = dvy + (by(i) - by(j)) * half,
+                   wz = dvz + (bz(i) - bz(j)) * half;
+      const double vn = wx * nx + wy * ny + wz * nz;
+      const double delta = sig - r;
+      // The contact force jumps at touch and at release (the dashpot term -gamma v_n does not
+      // vanish at delta = 0). A sample stands for the impulse over [t - dt/2, t + dt/2]; the
+      // part of that interval the contact covers, estimated from delta/|v_n|, weights it. A pair
+      // within |v_n| dt/2 of touching (or of having released) gets its dashpot share too, with
+      // no spring term. This makes the restitution error second order in dt instead of first.
+      const double w = physics::SpringDashpot::step_fraction(delta, vn, dt);
+      if (w <= 0.0) continue;
       const physics::SpringDashpot::param_type p{sig, pairs.k(si, sj), pairs.gamma(si, sj)};
-      double energy;
-      const double f = physics::SpringDashpot::force(p, sig - r, vn, energy);
+      double energy = 0.0;
+      const double f = w * (delta > 0 ? physics::SpringDashpot::force(p, delta, vn, energy) : -p.gamma * vn);
       fx += f * nx;
       fy += f * ny;
       fz += f * nz;
-      const double ov = (sig - r) / sig;
+      if (delta <= 0) continue;
+      const double ov = delta / sig;
       worst = ov > worst ? ov : worst;
       if (i < j) {
         sums[S * S] += energy;
@@ -80,12 +96,13 @@ struct ContactForces : ArraySum<ContactForces<PosView, SpeciesView, MassView, Me
   }
 };
 
-/// Compute accelerations into ax/ay/az and the contact sums into `sums` (a device View of
+/// Compute accelerations into ax/ay/az (bx/by/bz hold the previous ones, used to predict the
+/// full-step velocity of the dashpot; a different buffer from ax/ay/az) and the contact sums into `sums` (a device View of
 /// contact_sum_count(S) doubles; no host copy).
 template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
 void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
                     const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
-                    const SpeciesView& species, const MassView& mass, const PairTables<MemSpace>& pairs,
+                    const PosView& bx, const PosView& by, const PosView& bz, const SpeciesView& species, const MassView& mass, const PairTables<MemSpace>& pairs,
                     const NeighborList<MemSpace>& list, const Kokkos::View<double, MemSpace>& max_overlap, double L,
                     double dt, int S, const SumView& sums) {
   ContactForces<PosView, SpeciesView, MassView, MemSpace> f(contact_sum_count(S));
@@ -98,6 +115,10 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
   f.ax = ax;
   f.ay = ay;
   f.az = az;
+  f.bx = bx;
+  f.by = by;
+  f.bz = bz;
+  f.half = 0.5 * dt;
   f.species = species;
   f.mass = mass;
   f.pairs = pairs;

@@ -104,6 +104,7 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
   auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
   auto vx = to_device(s.vx, "vx"), vy = to_device(s.vy, "vy"), vz = to_device(s.vz, "vz");
   Vec ax("ax", s.N), ay("ay", s.N), az("az", s.N), mass = to_device(s.mass, "mass");
+  Vec bx("bx", s.N), by("by", s.N), bz("bz", s.N);  // previous accelerations: zero here
   Kokkos::View<int*, TestMemSpace> sp("sp", s.N);
   granmix::kernels::PairTables<TestMemSpace> pairs{Kokkos::View<double**, TestMemSpace>("sigma", 2, 2),
                                                    Kokkos::View<double**, TestMemSpace>("k", 2, 2),
@@ -136,14 +137,15 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
   granmix::kernels::build_neighbor_list(TestExecSpace(), x, y, z, sp, pairs.cutoff, s.L, bins, list);
   Kokkos::View<double, TestMemSpace> worst("worst");
   Vec sums("sums", granmix::kernels::contact_sum_count(2));
-  granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, sp, mass, pairs, list, worst, s.L,
-                                   1e-4, 2, sums);
+  granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, bx, by, bz, sp, mass, pairs, list, worst, s.L,
+                                   0.02, 2, sums);
   auto hax = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ax);
   auto hay = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ay);
   auto haz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), az);
   auto hsum = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sums);
   double fmax = 0, err = 0, energy = 0;
-  int contacts = 0;
+  int contacts = 0, near_misses = 0;
+  const double dt = 0.02;  // large, so that some pairs fall in the step-fraction band
   for (int i = 0; i < s.N; ++i) {
     double f[3] = {0, 0, 0};
     for (int j = 0; j < s.N; ++j) {  // brute force, j ascending as in the sorted rows
@@ -152,10 +154,18 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
       const double sig = 0.5 * (s.diam[a] + s.diam[b]);
       const double r[3] = {mi(s.x[i] - s.x[j], s.L), mi(s.y[i] - s.y[j], s.L), mi(s.z[i] - s.z[j], s.L)};
       const double d = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-      if (d >= sig) continue;
       const double n[3] = {r[0] / d, r[1] / d, r[2] / d};
       const double vn = (s.vx[i] - s.vx[j]) * n[0] + (s.vy[i] - s.vy[j]) * n[1] + (s.vz[i] - s.vz[j]) * n[2];
-      const double F = k * (sig - d) - gamma[a][b] * vn;
+      // The same law as physics/spring_dashpot.hpp: spring + dashpot inside a contact, the
+      // dashpot share alone within |v_n| dt/2 outside, weighted by the step fraction.
+      const double w = granmix::physics::SpringDashpot::step_fraction(sig - d, vn, dt);
+      if (w <= 0) continue;
+      const double F = w * ((d < sig ? k * (sig - d) : 0.0) - gamma[a][b] * vn);
+      if (d >= sig) {
+        for (int c = 0; c < 3; ++c) f[c] += F * n[c];
+        ++near_misses;
+        continue;
+      }
       for (int c = 0; c < 3; ++c) f[c] += F * n[c];
       if (i < j) {
         energy += 0.5 * k * (sig - d) * (sig - d);
@@ -170,6 +180,7 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
     }
   }
   EXPECT_GT(contacts, s.N / 2);  // not vacuous: many overlapping pairs
+  EXPECT_GT(near_misses, 0);     // and the band next to touch is exercised
   // Same terms in the same order; only the division by m and the multiplication back differ,
   // so the error is a few ulps of the largest force: 1e-12 relative to it.
   EXPECT_LE(err, 1e-12 * fmax);

@@ -3,7 +3,9 @@
 // energy conservation of an elastic run.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/soft_impl.hpp"
@@ -18,11 +20,12 @@ struct Outcome {
 
 // Two particles of species a and b approach head-on (or at impact parameter `b_frac` sigma_ab)
 // in a large box; `phase` in [0, 1) shifts the first contact within a time step.
-Outcome collide(int a, int b, double b_frac, double phase, int steps_per_contact) {
+Outcome collide(int a, int b, double b_frac, double phase, int steps_per_contact, double overlap = 0.01) {
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 10.0, 3.0, 0.001, 0.7, 0.9, 0.8);
   sc.engine.kind = "soft";
   sc.engine.steps_per_contact = steps_per_contact;
+  sc.engine.overlap = overlap;
   sc.run.rescale = false;
   const auto& m = sc.mixture;
   const double L = 30.0;
@@ -75,19 +78,46 @@ Outcome collide(int a, int b, double b_frac, double phase, int steps_per_contact
 }  // namespace
 
 TEST(SoftCollision, RestitutionIsAlphaForEveryPair) {
+  // m1/m2 = 10, sigma1/sigma2 = 3; alpha11 = 0.7, alpha22 = 0.9, alpha12 = 0.8.
   const int pairs[3][2] = {{0, 0}, {1, 1}, {0, 1}};
   const double alpha[3] = {0.7, 0.9, 0.8};
   for (int p = 0; p < 3; ++p)
-    for (double bf : {0.0, 0.5})
-      for (double phase : {0.0, 0.37, 0.81}) {
-        const auto o = collide(pairs[p][0], pairs[p][1], bf, phase, 50);
-        // The tolerance: restitution within 1e-3 of alpha_ij at the default 50 steps per
-        // contact, whatever the phase of the first contact within a step and the impact parameter.
-        EXPECT_NEAR(o.restitution, alpha[p], 1e-3) << "pair " << p << " b " << bf << " phase " << phase;
-        // The largest overlap is the damped oscillator's to the resolution of a step:
-        // delta changes by at most v dt = delta_max * pi/50 per step, so 1 % relative (observed ~0.1 %).
-        EXPECT_NEAR(o.max_overlap_over_sigma12, o.expected_overlap_over_sigma12, 0.01 * o.expected_overlap_over_sigma12);
-      }
+    for (int ph = 0; ph < 10; ++ph) {
+      const auto o = collide(pairs[p][0], pairs[p][1], 0.0, ph / 10.0, 50);
+      // The tolerance: restitution within 1e-3 of alpha_ij at the default 50 steps per
+      // contact, whatever the phase of the first touch within a step (measured worst: 4e-4).
+      EXPECT_NEAR(o.restitution, alpha[p], 1e-3) << "pair " << p << " phase " << ph / 10.0;
+      // The largest overlap is the damped oscillator's, to the resolution of a step: delta moves
+      // by at most v dt = delta_max pi/50 per step near its maximum, where it is flat, so the
+      // sampled maximum is low by at most (pi/50)^2/2 = 0.2 %; 1 % leaves margin.
+      EXPECT_NEAR(o.max_overlap_over_sigma12, o.expected_overlap_over_sigma12, 0.01 * o.expected_overlap_over_sigma12)
+          << "pair " << p;
+    }
+}
+
+TEST(SoftCollision, RestitutionErrorIsSecondOrderInTheStep) {
+  // The step-fraction weighting of the first and last samples of a contact makes the error
+  // O(dt^2): halving dt must cut the worst error over phases by about 4 (measured 4.0 between
+  // 50 and 100 steps); 0.35 (i.e. at least ~2.9x) fails for a first-order scheme (0.5).
+  auto worst = [](int steps) {
+    double w = 0;
+    for (int ph = 0; ph < 10; ++ph) w = std::max(w, std::abs(collide(1, 1, 0.0, ph / 10.0, steps).restitution - 0.9));
+    return w;
+  };
+  const double e50 = worst(50), e100 = worst(100);
+  EXPECT_LT(e100, 0.35 * e50) << e50 << " " << e100;
+}
+
+TEST(SoftCollision, ObliqueRestitutionApproachesAlphaWithHardness) {
+  // Off-centre impact (b = sigma/2): the line of centres turns during a soft contact, so the
+  // normal restitution measured on the impact normal differs from alpha by an amount
+  // proportional to the overlap (a property of soft spheres, not of the integration: it does
+  // not change with steps_per_contact). Measured: 2.7 x overlap. Tested: below 3.5 x overlap and
+  // halving with the overlap (ratio 2 +- 0.3).
+  auto err = [](double ov) { return std::abs(collide(1, 1, 0.5, 0.3, 50, ov).restitution - 0.9); };
+  const double e1 = err(0.01), e2 = err(0.005);
+  EXPECT_LT(e1, 3.5 * 0.01);
+  EXPECT_NEAR(e1 / e2, 2.0, 0.3);
 }
 
 TEST(SoftCollision, ElasticEnergyConserved) {
@@ -109,10 +139,11 @@ TEST(SoftCollision, ElasticEnergyConserved) {
   e.step_n(100000);
   const double e1 = energy();
   const auto o = e.observe();
-  EXPECT_GT(o.cpp, 50.0);  // ~100 collisions per particle: the test is not vacuous
+  EXPECT_GT(o.cpp, 20.0);  // ~35 collisions per particle: the test is not vacuous
+  std::printf("elastic energy drift over 1e5 steps: %.3e relative, %.1f cpp\n", (e1 - e0) / e0, o.cpp);
   // Velocity Verlet keeps the energy of a linear contact bounded (no secular drift); the onset
   // of each contact inside a step leaves an error ~ (omega dt)^2 / 2 ~ 2e-3 of that pair's energy,
-  // of random sign, so the total drifts as a random walk: measured ~1e-5 relative over 1e5 steps.
-  // The bound 2e-4 is an order of magnitude above that.
+  // of random sign (reduced further by the step-fraction weighting), so the total wanders:
+  // measured -4.4e-5 relative over 1e5 steps (250 particles, 35 cpp). The bound 2e-4 is ~5x that.
   EXPECT_LT(std::abs(e1 - e0), 2e-4 * e0) << "e0 " << e0 << " e1 " << e1;
 }

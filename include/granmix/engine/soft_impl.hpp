@@ -208,6 +208,9 @@ class SoftEngine final : public SoftEngineBase {
     ax_ = alloc("granmix::soft::ax");
     ay_ = alloc("granmix::soft::ay");
     az_ = alloc("granmix::soft::az");
+    bx_ = alloc("granmix::soft::ax_next");
+    by_ = alloc("granmix::soft::ay_next");
+    bz_ = alloc("granmix::soft::az_next");
     xr_ = alloc("granmix::soft::x_ref");
     yr_ = alloc("granmix::soft::y_ref");
     zr_ = alloc("granmix::soft::z_ref");
@@ -268,8 +271,13 @@ class SoftEngine final : public SoftEngineBase {
   }
 
   void forces() {
-    kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, pairs_, list_, max_overlap_,
-                            L_, dt_, S_, contact_sums_);
+    // Double-buffered accelerations: the new ones go to b*, the previous ones (a*) predict the
+    // dashpot velocity; then the buffers swap (no copy).
+    kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, bx_, by_, bz_, ax_, ay_, az_, species_, mass_, pairs_, list_,
+                            max_overlap_, L_, dt_, S_, contact_sums_);
+    std::swap(ax_, bx_);
+    std::swap(ay_, by_);
+    std::swap(az_, bz_);
   }
 
   void kick_sums_now() {
@@ -480,7 +488,7 @@ class SoftEngine final : public SoftEngineBase {
   double L_ = 0, T0_ = 1, k_ = 0, dt_ = 0, skin_ = 0, cut_min_ = 0, target_overlap_ = 0, nuH_coef_ = 0;
   bool rescale_ = true, elastic_ = false, equilibrated_ = false, equilibrating_ = false;
   std::vector<double> counts_, gamma_cooling_, contacts_at_start_;
-  Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, xr_, yr_, zr_, mass_, state_, contact_sums_, kick_sums_;
+  Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, xr_, yr_, zr_, mass_, state_, contact_sums_, kick_sums_;
   Kokkos::View<int*, Mem> species_;
   Kokkos::View<double, Mem> max_overlap_;
   kernels::PairTables<Mem> pairs_;

@@ -65,6 +65,18 @@ struct SpringDashpot {
     energy = 0.5 * p.k * delta * delta;
     return p.k * delta - p.gamma * v_n;
   }
+
+  /// Fraction of the time step [t - dt/2, t + dt/2] during which a pair sampled at overlap
+  /// delta (negative: a gap) with normal speed |v_n| is in contact:
+  /// clamp(1/2 + delta / (|v_n| dt), 0, 1). It is 1 inside a contact and 0 away from one; only
+  /// the samples next to touch and release get a fraction, which weights the discontinuous
+  /// contact force by the part of the step the contact covers.
+  GRANMIX_HD static inline double step_fraction(double delta, double v_n, double dt) {
+    const double s = (v_n < 0 ? -v_n : v_n) * dt;
+    if (2.0 * delta >= s) return 1.0;
+    if (2.0 * delta <= -s) return 0.0;
+    return 0.5 + delta / s;
+  }
 };
 
 }  // namespace granmix::physics
