@@ -32,7 +32,7 @@ function(granmix_add_driver name source)
 endfunction()
 
 foreach(part theory event soft analysis)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake AND NOT (GRANMIX_SKIP_ANALYSIS AND part STREQUAL "analysis"))
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
     include(${CMAKE_CURRENT_SOURCE_DIR}/${part}.cmake)
   endif()
 endforeach()

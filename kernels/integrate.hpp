@@ -27,11 +27,12 @@ double kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, con
         vx(i) = ux;
         vy(i) = uy;
         vz(i) = uz;
+        // A particle moves far less than L per step (the skin check guarantees it), so one
+        // conditional shift wraps it; a tiny negative coordinate can round to exactly L.
         double px = x(i) + ux * dt, py = y(i) + uy * dt, pz = z(i) + uz * dt;
-        px -= L * floor(px * invL);
-        py -= L * floor(py * invL);
-        pz -= L * floor(pz * invL);
-        // floor() can leave exactly L through round-off for tiny negative inputs
+        px = px < 0 ? px + L : (px >= L ? px - L : px);
+        py = py < 0 ? py + L : (py >= L ? py - L : py);
+        pz = pz < 0 ? pz + L : (pz >= L ? pz - L : pz);
         x(i) = px < L ? px : 0.0;
         y(i) = py < L ? py : 0.0;
         z(i) = pz < L ? pz : 0.0;

@@ -29,8 +29,12 @@ struct CellBins {
   Kokkos::View<int*, MemSpace> sorted;      ///< (N) particle ids grouped by bin
 };
 
-/// Minimum-image difference along one axis.
-KOKKOS_INLINE_FUNCTION double min_image(double d, double L, double invL) { return d - L * floor(d * invL + 0.5); }
+/// Minimum-image difference along one axis for coordinates inside [0, L) (so |d| < L): two
+/// compares instead of floor(), which is a library call on baseline x86-64.
+KOKKOS_INLINE_FUNCTION double min_image(double d, double L, double /*invL*/) {
+  const double h = 0.5 * L;
+  return d > h ? d - L : (d < -h ? d + L : d);
+}
 
 /// Bin particles. `cutoff` is (S x S) pair cutoffs; the cell size is the smallest cutoff, or
 /// L / floor(L / cut_min) so cells tile the box.

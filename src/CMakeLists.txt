@@ -4,9 +4,9 @@ target_link_libraries(granmix_core PUBLIC granmix_headers PRIVATE granmix_warnin
 
 # granmix_theory: Enskog theory (Eigen only).
 include(${CMAKE_CURRENT_SOURCE_DIR}/theory/sources.cmake)
-if(NOT GRANMIX_SKIP_ANALYSIS)  # temporary switch while the module is being written
-  include(${CMAKE_CURRENT_SOURCE_DIR}/analysis/sources.cmake)
-endif()
+
+# granmix_analysis: spectra, vortex detector, transverse-mode relaxation (core + FFTW).
+include(${CMAKE_CURRENT_SOURCE_DIR}/analysis/sources.cmake)
 
 # granmix_event: event-driven hard spheres + the run driver shared by both engines.
 include(${CMAKE_CURRENT_SOURCE_DIR}/event/sources.cmake)

@@ -85,7 +85,25 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
   t.slope_per_cpp = f.slope;
   t.slope_error = f.error;
   t.growing = f.slope > 0 && f.slope > ds.growth_sigma * f.error;
-  if (t.dominates && t.growing) {
+  // Growth since the transient: mean ln E_low over the first window after skip_cpp against the final window
+  // (only when the two windows do not overlap).
+  if (win_first > first) {
+    const double t_early_end = s.records[first].cpp + ds.window_cpp;
+    double sum = 0;
+    int n = 0;
+    for (std::size_t r = first; r < win_first && s.records[r].cpp <= t_early_end; ++r) {
+      sum += std::log(std::max(low_of(get(s.records[r])), 1e-300));
+      ++n;
+    }
+    double late = 0;
+    for (double v : y) late += v;
+    late /= static_cast<double>(y.size());
+    if (n >= ds.min_records && s.records[win_first].cpp > t_early_end) {
+      t.growth_since_skip = std::exp(late - sum / n);
+      t.saturated = t.dominates && !t.growing && t.growth_since_skip >= ds.dominance;
+    }
+  }
+  if (t.dominates && (t.growing || t.saturated)) {
     // first record from which the instantaneous dominance holds to the end
     std::optional<double> onset;
     for (std::size_t r = R; r-- > first;) {
@@ -178,17 +196,20 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
   res.transverse = trend(s, ds, first, win, get_perp);
   res.density = trend(s, ds, first, win, get_density);
   const auto& t = res.transverse;
-  if (t.dominates && t.growing) {
+  if (t.dominates && (t.growing || t.saturated)) {
     res.verdict = Verdict::unstable;
     res.vortex_onset_cpp = t.onset_cpp;
-    why << "unstable: lowest shell dominates by " << t.dominance_ratio << " >= " << ds.dominance
-        << " and grows at " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp";
+    why << "unstable: lowest shell dominates by " << t.dominance_ratio << " >= " << ds.dominance;
+    if (t.growing)
+      why << " and grows at " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp";
+    else
+      why << " and has grown by " << t.growth_since_skip << " since the transient (saturated vortex)";
   } else {
     res.verdict = Verdict::stable;
     why << "stable: dominance " << t.dominance_ratio << (t.dominates ? " >= " : " < ") << ds.dominance
         << ", growth " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp"
         << (t.growing ? " (significant)" : " (not significant)");
-    if (t.dominates) why << "; dominant but not growing (saturated?)";
+    if (t.dominates) why << "; dominant but neither growing nor grown since the transient (steady plateau)";
   }
   if (res.clusters()) {
     res.cluster_onset_cpp = res.density.onset_cpp;

@@ -59,6 +59,16 @@ ReducedUnits ReducedUnits::from_theory(const theory::MixtureParams& mix, const t
 }
 
 RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const RelaxationSettings& st) {
+  return fit_relaxation(std::vector<ModeSeries>{s}, u, st);
+}
+
+RelaxationFit fit_relaxation(const std::vector<ModeSeries>& runs, const ReducedUnits& u,
+                             const RelaxationSettings& st) {
+  if (runs.empty()) throw InputError("relaxation: no series");
+  const ModeSeries& s = runs.front();
+  for (const auto& o : runs)
+    if (o.L != s.L || o.shells != s.shells || o.vectors.size() != s.vectors.size())
+      throw InputError("relaxation: the series differ in box side or shells");
   check(u.sigma12 > 0 && std::isfinite(u.sigma12), "units.sigma12", u.sigma12, "> 0");
   check(u.n_sigma12_cubed > 0 && std::isfinite(u.n_sigma12_cubed), "units.n_sigma12_cubed", u.n_sigma12_cubed, "> 0");
   check(u.mean_free_path > 0 && std::isfinite(u.mean_free_path), "units.mean_free_path", u.mean_free_path, "> 0");
@@ -72,13 +82,24 @@ RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const R
   check(st.max_lag >= 0, "max_lag", st.max_lag, ">= 0");
   check(s.L > 0, "series.L", s.L, "> 0");
   const std::size_t nvp = 2 * s.vectors.size();
-  for (const auto& r : s.records)
-    if (r.w_perp.size() != nvp) throw InputError("relaxation: a record's w_perp does not match the series' vectors");
+  for (const auto& o : runs)
+    for (const auto& r : o.records)
+      if (r.w_perp.size() != nvp) throw InputError("relaxation: a record's w_perp does not match the series' vectors");
 
   RelaxationFit fit;
-  std::size_t first = 0;
-  while (first < s.records.size() && s.records[first].cpp < st.skip_cpp) ++first;
-  const std::size_t R = s.records.size() - first;
+  // Segments: the records after skip_cpp of each run, concatenated; lag pairs never cross a segment.
+  std::vector<const ModeRecord*> recs;
+  std::vector<std::size_t> seg_end;  // per global index: one past the end of its segment
+  for (const auto& o : runs) {
+    std::size_t first = 0;
+    while (first < o.records.size() && o.records[first].cpp < st.skip_cpp) ++first;
+    const std::size_t end = recs.size() + (o.records.size() - first);
+    for (std::size_t t = first; t < o.records.size(); ++t) {
+      recs.push_back(&o.records[t]);
+      seg_end.push_back(end);
+    }
+  }
+  const std::size_t R = recs.size();
   fit.records_used = static_cast<int>(R);
   const auto B = static_cast<std::size_t>(st.blocks);
   if (R < 4 * B) {
@@ -87,7 +108,7 @@ RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const R
     return fit;
   }
   const std::size_t lag_cap = st.max_lag > 0 ? std::min<std::size_t>(static_cast<std::size_t>(st.max_lag), R - 1) : R / 4;
-  auto rec = [&](std::size_t t) -> const ModeRecord& { return s.records[first + t]; };
+  auto rec = [&](std::size_t t) -> const ModeRecord& { return *recs[t]; };
   auto block_of = [&](std::size_t t) { return std::min(B - 1, t * B / R); };
 
   for (std::size_t sh = 0; sh < s.shells.size(); ++sh) {
@@ -112,6 +133,7 @@ RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const R
     for (std::size_t l = 0; l <= lag_cap; ++l) {
       std::vector<double> Sb(B, 0.0), Nb(B, 0.0);
       for (std::size_t t = 0; t + l < R; ++t) {
+        if (t + l >= seg_end[t]) continue;
         const auto& a = rec(t + l).w_perp;
         const auto& b = rec(t).w_perp;
         double acc = 0;
@@ -143,9 +165,14 @@ RelaxationFit fit_relaxation(const ModeSeries& s, const ReducedUnits& u, const R
       double var = 0;
       for (double v : cj) var += (v - mean) * (v - mean);
       var *= static_cast<double>(B - 1) / static_cast<double>(B);
-      double lag_tau = 0;
-      for (std::size_t t = 0; t + l < R; ++t) lag_tau += rec(t + l).tau - rec(t).tau;
-      lag_tau /= static_cast<double>(R - l);
+      double lag_tau = 0, npair = 0;
+      for (std::size_t t = 0; t + l < R; ++t)
+        if (t + l < seg_end[t]) {
+          lag_tau += rec(t + l).tau - rec(t).tau;
+          npair += 1;
+        }
+      if (npair == 0) break;
+      lag_tau /= npair;
       out.lag_tau.push_back(lag_tau);
       out.c.push_back(c);
       out.c_error.push_back(std::sqrt(var));

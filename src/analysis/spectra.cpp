@@ -17,6 +17,120 @@ using core::InputError;
 
 constexpr std::size_t kBlock = 256;  // particles per block: the per-block phase tables stay in L1/L2
 
+/// The hot loop of exact_modes: per block of particles, per-axis phase tables, then one vectorised pass per
+/// wave vector. Compiled twice (AVX2 and baseline x86-64), picked at load time by the CPU (GCC target_clones).
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void accumulate_blocks(const ParticlesView& p, const std::vector<WaveVector>& vectors, int P,
+                       std::vector<std::array<double, 8>>& acc, std::vector<double>& acc_s) {
+  const std::size_t nv = vectors.size();
+  const auto Pp = static_cast<std::size_t>(P) + 1;
+  // Phase tables per axis and power 0..P, real and imaginary parts, for one block of particles:
+  // E[axis][power][re/im][j] = exp(-2 pi i power u_j).
+  std::vector<double> tab(3 * Pp * 2 * kBlock);
+  auto T = [&](int axis, std::size_t power, int part) {
+    return tab.data() + ((static_cast<std::size_t>(axis) * Pp + power) * 2 + static_cast<std::size_t>(part)) * kBlock;
+  };
+  std::vector<double> wx(kBlock), wy(kBlock), wz(kBlock), ph_re(kBlock), ph_im(kBlock), ind(kBlock);
+  const double invL = 1.0 / p.L;
+  const double* pos[3] = {p.x, p.y, p.z};
+  for (std::size_t j0 = 0; j0 < p.N; j0 += kBlock) {
+    const std::size_t B = std::min(kBlock, p.N - j0);
+    for (int axis = 0; axis < 3; ++axis) {
+      const double* r = pos[axis] + j0;
+      double* c0 = T(axis, 0, 0);
+      double* s0 = T(axis, 0, 1);
+      for (std::size_t j = 0; j < B; ++j) {
+        c0[j] = 1.0;
+        s0[j] = 0.0;
+      }
+      if (P >= 1) {
+        double* c1 = T(axis, 1, 0);
+        double* s1 = T(axis, 1, 1);
+#pragma omp simd
+        for (std::size_t j = 0; j < B; ++j) detail::unit_phase(r[j] * invL, c1[j], s1[j]);
+        for (std::size_t q = 2; q < Pp; ++q) {
+          double* cq = T(axis, q, 0);
+          double* sq = T(axis, q, 1);
+          const double* cp = T(axis, q - 1, 0);
+          const double* sp = T(axis, q - 1, 1);
+#pragma omp simd
+          for (std::size_t j = 0; j < B; ++j) {
+            cq[j] = cp[j] * c1[j] - sp[j] * s1[j];
+            sq[j] = cp[j] * s1[j] + sp[j] * c1[j];
+          }
+        }
+      }
+    }
+    for (std::size_t j = 0; j < B; ++j) {
+      const double m = p.mass[p.species[j0 + j]];
+      wx[j] = m * p.vx[j0 + j];
+      wy[j] = m * p.vy[j0 + j];
+      wz[j] = m * p.vz[j0 + j];
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+      const auto& n = vectors[v];
+      const int comp[3] = {n.nx, n.ny, n.nz};
+      const double* cr[3];
+      const double* ci[3];
+      double sg[3];
+      for (int a = 0; a < 3; ++a) {
+        const auto q = static_cast<std::size_t>(std::abs(comp[a]));
+        cr[a] = T(a, q, 0);
+        ci[a] = T(a, q, 1);
+        sg[a] = comp[a] < 0 ? -1.0 : 1.0;  // exp(-i q u)^(-1) = conj
+      }
+      double pxr = 0, pxi = 0, pyr = 0, pyi = 0, pzr = 0, pzi = 0, nr = 0, ni = 0;
+      const double* xr = cr[0];
+      const double* xi = ci[0];
+      const double* yr = cr[1];
+      const double* yi = ci[1];
+      const double* zr = cr[2];
+      const double* zi = ci[2];
+      const double sx = sg[0], sy = sg[1], sz = sg[2];
+#pragma omp simd reduction(+ : pxr, pxi, pyr, pyi, pzr, pzi, nr, ni)
+      for (std::size_t j = 0; j < B; ++j) {
+        const double ax = xr[j], bx = sx * xi[j];
+        const double ay = yr[j], by = sy * yi[j];
+        const double az = zr[j], bz = sz * zi[j];
+        const double tr = ax * ay - bx * by, ti = ax * by + bx * ay;
+        const double fr = tr * az - ti * bz, fi = tr * bz + ti * az;
+        ph_re[j] = fr;
+        ph_im[j] = fi;
+        pxr += wx[j] * fr;
+        pxi += wx[j] * fi;
+        pyr += wy[j] * fr;
+        pyi += wy[j] * fi;
+        pzr += wz[j] * fr;
+        pzi += wz[j] * fi;
+        nr += fr;
+        ni += fi;
+      }
+      auto& A = acc[v];
+      A[0] += pxr;
+      A[1] += pxi;
+      A[2] += pyr;
+      A[3] += pyi;
+      A[4] += pzr;
+      A[5] += pzi;
+      A[6] += nr;
+      A[7] += ni;
+      for (int sp = 0; sp + 1 < p.s; ++sp) {  // the last species is density minus the others
+        for (std::size_t j = 0; j < B; ++j) ind[j] = p.species[j0 + j] == sp ? 1.0 : 0.0;
+        double sr = 0, si = 0;
+#pragma omp simd reduction(+ : sr, si)
+        for (std::size_t j = 0; j < B; ++j) {
+          sr += ind[j] * ph_re[j];
+          si += ind[j] * ph_im[j];
+        }
+        acc_s[(v * static_cast<std::size_t>(p.s) + static_cast<std::size_t>(sp)) * 2] += sr;
+        acc_s[(v * static_cast<std::size_t>(p.s) + static_cast<std::size_t>(sp)) * 2 + 1] += si;
+      }
+    }
+  }
+}
+
 }  // namespace
 
 ParticlesView ParticlesView::of(const core::Snapshot& s) {
@@ -123,114 +237,11 @@ std::vector<FourierMode> exact_modes(const ParticlesView& p, const std::vector<W
     if (p.s >= 2) out[v].density_species.assign(static_cast<std::size_t>(p.s), Complex{});
   }
   if (nv == 0) return out;
-  const auto Pp = static_cast<std::size_t>(P) + 1;
-  // Phase tables per axis and power 0..P, real and imaginary parts, for one block of particles:
-  // E[axis][power][re/im][j] = exp(-2 pi i power u_j).
-  std::vector<double> tab(3 * Pp * 2 * kBlock);
-  auto T = [&](int axis, std::size_t power, int part) {
-    return tab.data() + ((static_cast<std::size_t>(axis) * Pp + power) * 2 + static_cast<std::size_t>(part)) * kBlock;
-  };
-  std::vector<double> wx(kBlock), wy(kBlock), wz(kBlock), ph_re(kBlock), ph_im(kBlock), ind(kBlock);
-  const double invL = 1.0 / p.L;
-  const double* pos[3] = {p.x, p.y, p.z};
   std::vector<std::array<double, 8>> acc(nv);  // px, py, pz, n (re, im)
   std::vector<double> acc_s(p.s >= 2 ? nv * static_cast<std::size_t>(p.s) * 2 : 0, 0.0);
   for (auto& a : acc) a.fill(0.0);
 
-  for (std::size_t j0 = 0; j0 < p.N; j0 += kBlock) {
-    const std::size_t B = std::min(kBlock, p.N - j0);
-    for (int axis = 0; axis < 3; ++axis) {
-      const double* r = pos[axis] + j0;
-      double* c0 = T(axis, 0, 0);
-      double* s0 = T(axis, 0, 1);
-      for (std::size_t j = 0; j < B; ++j) {
-        c0[j] = 1.0;
-        s0[j] = 0.0;
-      }
-      if (P >= 1) {
-        double* c1 = T(axis, 1, 0);
-        double* s1 = T(axis, 1, 1);
-#pragma omp simd
-        for (std::size_t j = 0; j < B; ++j) detail::unit_phase(r[j] * invL, c1[j], s1[j]);
-        for (std::size_t q = 2; q < Pp; ++q) {
-          double* cq = T(axis, q, 0);
-          double* sq = T(axis, q, 1);
-          const double* cp = T(axis, q - 1, 0);
-          const double* sp = T(axis, q - 1, 1);
-#pragma omp simd
-          for (std::size_t j = 0; j < B; ++j) {
-            cq[j] = cp[j] * c1[j] - sp[j] * s1[j];
-            sq[j] = cp[j] * s1[j] + sp[j] * c1[j];
-          }
-        }
-      }
-    }
-    for (std::size_t j = 0; j < B; ++j) {
-      const double m = p.mass[p.species[j0 + j]];
-      wx[j] = m * p.vx[j0 + j];
-      wy[j] = m * p.vy[j0 + j];
-      wz[j] = m * p.vz[j0 + j];
-    }
-    for (std::size_t v = 0; v < nv; ++v) {
-      const auto& n = vectors[v];
-      const int comp[3] = {n.nx, n.ny, n.nz};
-      const double* cr[3];
-      const double* ci[3];
-      double sg[3];
-      for (int a = 0; a < 3; ++a) {
-        const auto q = static_cast<std::size_t>(std::abs(comp[a]));
-        cr[a] = T(a, q, 0);
-        ci[a] = T(a, q, 1);
-        sg[a] = comp[a] < 0 ? -1.0 : 1.0;  // exp(-i q u)^(-1) = conj
-      }
-      double pxr = 0, pxi = 0, pyr = 0, pyi = 0, pzr = 0, pzi = 0, nr = 0, ni = 0;
-      const double* xr = cr[0];
-      const double* xi = ci[0];
-      const double* yr = cr[1];
-      const double* yi = ci[1];
-      const double* zr = cr[2];
-      const double* zi = ci[2];
-      const double sx = sg[0], sy = sg[1], sz = sg[2];
-#pragma omp simd reduction(+ : pxr, pxi, pyr, pyi, pzr, pzi, nr, ni)
-      for (std::size_t j = 0; j < B; ++j) {
-        const double ax = xr[j], bx = sx * xi[j];
-        const double ay = yr[j], by = sy * yi[j];
-        const double az = zr[j], bz = sz * zi[j];
-        const double tr = ax * ay - bx * by, ti = ax * by + bx * ay;
-        const double fr = tr * az - ti * bz, fi = tr * bz + ti * az;
-        ph_re[j] = fr;
-        ph_im[j] = fi;
-        pxr += wx[j] * fr;
-        pxi += wx[j] * fi;
-        pyr += wy[j] * fr;
-        pyi += wy[j] * fi;
-        pzr += wz[j] * fr;
-        pzi += wz[j] * fi;
-        nr += fr;
-        ni += fi;
-      }
-      auto& A = acc[v];
-      A[0] += pxr;
-      A[1] += pxi;
-      A[2] += pyr;
-      A[3] += pyi;
-      A[4] += pzr;
-      A[5] += pzi;
-      A[6] += nr;
-      A[7] += ni;
-      for (int sp = 0; sp + 1 < p.s; ++sp) {  // the last species is density minus the others
-        for (std::size_t j = 0; j < B; ++j) ind[j] = p.species[j0 + j] == sp ? 1.0 : 0.0;
-        double sr = 0, si = 0;
-#pragma omp simd reduction(+ : sr, si)
-        for (std::size_t j = 0; j < B; ++j) {
-          sr += ind[j] * ph_re[j];
-          si += ind[j] * ph_im[j];
-        }
-        acc_s[(v * static_cast<std::size_t>(p.s) + static_cast<std::size_t>(sp)) * 2] += sr;
-        acc_s[(v * static_cast<std::size_t>(p.s) + static_cast<std::size_t>(sp)) * 2 + 1] += si;
-      }
-    }
-  }
+  accumulate_blocks(p, vectors, P, acc, acc_s);
   for (std::size_t v = 0; v < nv; ++v) {
     const auto& A = acc[v];
     out[v].p = {Complex(A[0], A[1]), Complex(A[2], A[3]), Complex(A[4], A[5])};

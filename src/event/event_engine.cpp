@@ -6,6 +6,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "granmix/core/error.hpp"
@@ -19,6 +20,16 @@ namespace granmix::engine {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 using physics::kNever;
+
+/// Kinematic state of one particle: position at its local time t, velocity, species and its
+/// collision counter (for the invalidation of stale predictions). 64 bytes: one cache line.
+struct alignas(64) Particle {
+  double x, y, z, t;
+  double vx, vy, vz;
+  std::uint32_t counter;
+  std::uint8_t sp;
+  std::int8_t img[3];  ///< periodic image of the unwrapped position (|img| < 100: wrapped before)
+};
 
 struct HeapEntry {
   double t;
@@ -56,7 +67,7 @@ std::string num(double v) {
 class EventEngine::Impl {
  public:
   Impl(const core::Mixture& mixture, const core::EngineSettings& es, const core::RunSettings& rs,
-       const core::Snapshot& init) {
+       core::Snapshot init) {
     mixture.validate();
     s_ = mixture.species();
     if (s_ > 255) throw core::InputError("event engine: at most 255 species");
@@ -82,24 +93,26 @@ class EventEngine::Impl {
       throw core::InputError("engine.tc = " + num(tc_) + " is outside the allowed range [0, inf)");
 
     // particles
-    x_ = init.x; y_ = init.y; z_ = init.z;
-    vx_ = init.vx; vy_ = init.vy; vz_ = init.vz;
-    if (x_.size() != static_cast<std::size_t>(N_) || vx_.size() != x_.size() || init.species.size() != x_.size())
+    const std::size_t Nz = static_cast<std::size_t>(N_);
+    if (init.y.size() != Nz || init.z.size() != Nz || init.vx.size() != Nz || init.vy.size() != Nz ||
+        init.vz.size() != Nz || init.species.size() != Nz)
       throw core::InputError("event engine: inconsistent initial state arrays");
-    sp_.resize(N_);
+    p_.resize(Nz);
+    for (std::size_t i = 0; i < Nz; ++i)
+      p_[i] = Particle{init.x[i], init.y[i], init.z[i], 0.0, init.vx[i], init.vy[i], init.vz[i], 0, 0, {0, 0, 0}};
     std::vector<std::int64_t> count(static_cast<std::size_t>(s_), 0);
     for (std::int32_t i = 0; i < N_; ++i) {
       const int a = init.species[i];
       if (a < 0 || a >= s_) throw core::InputError("event engine: species id out of range in the initial state");
-      sp_[i] = static_cast<std::uint8_t>(a);
+      p_[i].sp = static_cast<std::uint8_t>(a);
       ++count[a];
-      x_[i] -= L_ * std::floor(x_[i] / L_);
-      y_[i] -= L_ * std::floor(y_[i] / L_);
-      z_[i] -= L_ * std::floor(z_[i] / L_);
+      p_[i].x -= L_ * std::floor(p_[i].x / L_);
+      p_[i].y -= L_ * std::floor(p_[i].y / L_);
+      p_[i].z -= L_ * std::floor(p_[i].z / L_);
     }
     Ni_ = count;
-    t_.assign(N_, 0.0);
-    counter_.assign(N_, 0);
+    init = core::Snapshot();  // release the initial state before the other arrays are allocated
+    spatial_sort(sigma_max);
     coll_time_.assign(N_, kNever);
     partner_.assign(N_, -1);
     partner_count_.assign(N_, 0);
@@ -215,11 +228,9 @@ class EventEngine::Impl {
   void build_cells() {
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
     next_.assign(N_, -1);
-    prev_.assign(N_, -1);
     lc_.assign(static_cast<std::size_t>(3) * N_, 0);
-    img_.assign(static_cast<std::size_t>(3) * N_, 0);
     for (std::int32_t i = 0; i < N_; ++i) {
-      const double p[3] = {x_[i], y_[i], z_[i]};
+      const double p[3] = {p_[i].x, p_[i].y, p_[i].z};
       for (int d = 0; d < 3; ++d) {
         int c = static_cast<int>(std::floor(p[d] / w_));
         c = std::min(std::max(c, 0), M_ - 1);
@@ -234,28 +245,55 @@ class EventEngine::Impl {
   }
   void list_insert(std::int32_t i) {
     const int c = cell_of(i);
-    prev_[i] = -1;
     next_[i] = head_[c];
-    if (head_[c] >= 0) prev_[head_[c]] = i;
     head_[c] = i;
   }
+  /// Singly linked: cells hold ~1 particle, so the scan is short.
   void list_remove(std::int32_t i) {
-    if (prev_[i] >= 0) next_[prev_[i]] = next_[i];
-    else head_[cell_of(i)] = next_[i];
-    if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
+    std::int32_t* link = &head_[cell_of(i)];
+    while (*link != i) link = &next_[*link];
+    *link = next_[i];
+  }
+
+  /// Permute the particles into the cell order of a grid of width >= sigma_max (the same in both
+  /// modes, so the arithmetic stays identical); id_ keeps the caller's ids for output.
+  void spatial_sort(double sigma_max) {
+    const int G = std::max(1, static_cast<int>(std::floor(L_ / sigma_max)));
+    const double gw = L_ / G;
+    std::vector<std::int64_t> key(static_cast<std::size_t>(N_));
+    auto c = [&](double v) { return std::min(std::max(static_cast<int>(v / gw), 0), G - 1); };
+    for (std::int32_t i = 0; i < N_; ++i)
+      key[i] = (static_cast<std::int64_t>(c(p_[i].z)) * G + c(p_[i].y)) * G + c(p_[i].x);
+    id_.resize(static_cast<std::size_t>(N_));
+    for (std::int32_t i = 0; i < N_; ++i) id_[i] = i;
+    std::stable_sort(id_.begin(), id_.end(), [&](std::int32_t a, std::int32_t b) { return key[a] < key[b]; });
+    // in-place permutation p_new[i] = p_old[id_[i]] by following cycles (no second particle array)
+    std::vector<bool> done(static_cast<std::size_t>(N_), false);
+    for (std::int32_t start = 0; start < N_; ++start) {
+      if (done[start]) continue;
+      const Particle first = p_[start];
+      std::int32_t i = start;
+      for (;;) {
+        done[i] = true;
+        const std::int32_t src = id_[i];
+        if (src == start) { p_[i] = first; break; }
+        p_[i] = p_[src];
+        i = src;
+      }
+    }
   }
 
   // ---- pair mathematics --------------------------------------------------------------------
   /// Absolute collision time of i with j's image shifted by (kx, ky, kz) L, from the pair state
   /// at t_ref = max(t_i, t_j) only (bitwise reproducible whoever asks and whenever).
   double pair_time(std::int32_t i, std::int32_t j, int kx, int ky, int kz) const {
-    const double tr = std::max(t_[i], t_[j]);
-    const double di = tr - t_[i], dj = tr - t_[j];
-    const double rx = ((x_[i] + vx_[i] * di) - (x_[j] + vx_[j] * dj)) - static_cast<double>(kx) * L_;
-    const double ry = ((y_[i] + vy_[i] * di) - (y_[j] + vy_[j] * dj)) - static_cast<double>(ky) * L_;
-    const double rz = ((z_[i] + vz_[i] * di) - (z_[j] + vz_[j] * dj)) - static_cast<double>(kz) * L_;
-    const double dt = physics::collision_delay(rx, ry, rz, vx_[i] - vx_[j], vy_[i] - vy_[j], vz_[i] - vz_[j],
-                                               sig_[sp_[i] * s_ + sp_[j]]);
+    const double tr = std::max(p_[i].t, p_[j].t);
+    const double di = tr - p_[i].t, dj = tr - p_[j].t;
+    const double rx = ((p_[i].x + p_[i].vx * di) - (p_[j].x + p_[j].vx * dj)) - static_cast<double>(kx) * L_;
+    const double ry = ((p_[i].y + p_[i].vy * di) - (p_[j].y + p_[j].vy * dj)) - static_cast<double>(ky) * L_;
+    const double rz = ((p_[i].z + p_[i].vz * di) - (p_[j].z + p_[j].vz * dj)) - static_cast<double>(kz) * L_;
+    const double dt = physics::collision_delay(rx, ry, rz, p_[i].vx - p_[j].vx, p_[i].vy - p_[j].vy, p_[i].vz - p_[j].vz,
+                                               sig_[p_[i].sp * s_ + p_[j].sp]);
     return dt >= kNever ? kNever : tr + dt;
   }
 
@@ -263,7 +301,7 @@ class EventEngine::Impl {
   int image_of(std::int32_t i, int dim, int d, std::int32_t j) const {
     const int c = lc_[3 * i + dim] + d;
     const int wrap = c < 0 ? -1 : (c >= M_ ? 1 : 0);
-    return img_[3 * i + dim] + wrap - img_[3 * j + dim];
+    return p_[i].img[dim] + wrap - p_[j].img[dim];
   }
 
   /// Loops over the candidates j of particle i in the cells at offsets [lo_d, hi_d] per dimension.
@@ -282,8 +320,8 @@ class EventEngine::Impl {
           if (cx < 0) { cx += M_; wx = -1; } else if (cx >= M_) { cx -= M_; wx = 1; }
           for (std::int32_t j = head_[row + cx]; j >= 0; j = next_[j]) {
             if (j == i) continue;
-            f(j, img_[3 * i] + wx - img_[3 * j], img_[3 * i + 1] + wy - img_[3 * j + 1],
-              img_[3 * i + 2] + wz - img_[3 * j + 2]);
+            f(j, p_[i].img[0] + wx - p_[j].img[0], p_[i].img[1] + wy - p_[j].img[1],
+              p_[i].img[2] + wz - p_[j].img[2]);
           }
         }
       }
@@ -297,11 +335,11 @@ class EventEngine::Impl {
     if (reference_) {
       for (std::int32_t j = 0; j < N_; ++j) {
         if (j == i) continue;
-        const double tr = std::max(t_[i], t_[j]);
-        const double di = tr - t_[i], dj = tr - t_[j];
-        const int k0x = static_cast<int>(std::nearbyint(((x_[i] + vx_[i] * di) - (x_[j] + vx_[j] * dj)) / L_));
-        const int k0y = static_cast<int>(std::nearbyint(((y_[i] + vy_[i] * di) - (y_[j] + vy_[j] * dj)) / L_));
-        const int k0z = static_cast<int>(std::nearbyint(((z_[i] + vz_[i] * di) - (z_[j] + vz_[j] * dj)) / L_));
+        const double tr = std::max(p_[i].t, p_[j].t);
+        const double di = tr - p_[i].t, dj = tr - p_[j].t;
+        const int k0x = static_cast<int>(std::nearbyint(((p_[i].x + p_[i].vx * di) - (p_[j].x + p_[j].vx * dj)) / L_));
+        const int k0y = static_cast<int>(std::nearbyint(((p_[i].y + p_[i].vy * di) - (p_[j].y + p_[j].vy * dj)) / L_));
+        const int k0z = static_cast<int>(std::nearbyint(((p_[i].z + p_[i].vz * di) - (p_[j].z + p_[j].vz * dj)) / L_));
         for (int kz = k0z - 1; kz <= k0z + 1; ++kz)
           for (int ky = k0y - 1; ky <= k0y + 1; ++ky)
             for (int kx = k0x - 1; kx <= k0x + 1; ++kx) {
@@ -310,7 +348,7 @@ class EventEngine::Impl {
             }
       }
     } else {
-      const int r = range_a_[sp_[i]];
+      const int r = range_a_[p_[i].sp];
       const int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
       for_cells(i, lo, hi, [&](std::int32_t j, int kx, int ky, int kz) {
         const double t = pair_time(i, j, kx, ky, kz);
@@ -324,7 +362,7 @@ class EventEngine::Impl {
     if (j >= 0 && t < now_) t = now_;  // never in the past (round-off)
     coll_time_[i] = j >= 0 ? t : kNever;
     partner_[i] = j;
-    partner_count_[i] = j >= 0 ? counter_[j] : 0;
+    partner_count_[i] = j >= 0 ? p_[j].counter : 0;
   }
 
   /// Next cell crossing of i: time (not clamped), dimension and direction.
@@ -332,13 +370,13 @@ class EventEngine::Impl {
     double best = kNever;
     dim = -1;
     dir = 0;
-    const double p[3] = {x_[i], y_[i], z_[i]};
-    const double v[3] = {vx_[i], vy_[i], vz_[i]};
+    const double p[3] = {p_[i].x, p_[i].y, p_[i].z};
+    const double v[3] = {p_[i].vx, p_[i].vy, p_[i].vz};
     for (int d = 0; d < 3; ++d) {
-      const double lo = static_cast<double>(lc_[3 * i + d] + M_ * img_[3 * i + d]) * w_;
+      const double lo = static_cast<double>(lc_[3 * i + d] + M_ * p_[i].img[d]) * w_;
       const double dl = physics::slab_exit_delay(p[d], v[d], lo, lo + w_);
-      if (dl < kNever && t_[i] + dl < best) {
-        best = t_[i] + dl;
+      if (dl < kNever && p_[i].t + dl < best) {
+        best = p_[i].t + dl;
         dim = d;
         dir = v[d] > 0.0 ? 1 : -1;
       }
@@ -397,11 +435,11 @@ class EventEngine::Impl {
 
   // ---- dynamics ----------------------------------------------------------------------------
   void advance_particle(std::int32_t i) {
-    const double dt = now_ - t_[i];
-    x_[i] += vx_[i] * dt;
-    y_[i] += vy_[i] * dt;
-    z_[i] += vz_[i] * dt;
-    t_[i] = now_;
+    const double dt = now_ - p_[i].t;
+    p_[i].x += p_[i].vx * dt;
+    p_[i].y += p_[i].vy * dt;
+    p_[i].z += p_[i].vz * dt;
+    p_[i].t = now_;
   }
 
   void step() {
@@ -412,7 +450,7 @@ class EventEngine::Impl {
     if (events_ - stall_events_ >= stall_window_) check_stall();
     if (partner_[i] >= 0 && coll_time_[i] <= top.t) {
       const std::int32_t j = partner_[i];
-      if (partner_count_[i] != counter_[j]) {  // stale: the partner has collided since
+      if (partner_count_[i] != p_[j].counter) {  // stale: the partner has collided since
         predict_collision(i);
         heap_update(i, event_key(i));
         return;
@@ -436,15 +474,16 @@ class EventEngine::Impl {
     }
     list_remove(i);
     int c = lc_[3 * i + dim] + dir;
-    if (c >= M_) { c = 0; ++img_[3 * i + dim]; }
-    else if (c < 0) { c = M_ - 1; --img_[3 * i + dim]; }
+    if (c >= M_) { c = 0; ++p_[i].img[dim]; }
+    else if (c < 0) { c = M_ - 1; --p_[i].img[dim]; }
     lc_[3 * i + dim] = static_cast<std::int16_t>(c);
     list_insert(i);
+    if (p_[i].img[dim] > 100 || p_[i].img[dim] < -100) need_wrap_ = true;
     // new neighbours: the face layer at distance r for each distinct pair range r of i's species
     double best = coll_time_[i];
     std::int32_t bp = partner_[i];
     bool changed = false;
-    for (int r : layers_[sp_[i]]) {
+    for (int r : layers_[p_[i].sp]) {
       int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
       lo[dim] = hi[dim] = dir * r;
       for_cells(i, lo, hi, [&](std::int32_t j, int kx, int ky, int kz) {
@@ -461,34 +500,39 @@ class EventEngine::Impl {
     t_tau_ = now_;
     advance_particle(i);
     advance_particle(j);
-    double rx = x_[i] - x_[j], ry = y_[i] - y_[j], rz = z_[i] - z_[j];
+    double rx = p_[i].x - p_[j].x, ry = p_[i].y - p_[j].y, rz = p_[i].z - p_[j].z;
     rx -= L_ * std::nearbyint(rx / L_);
     ry -= L_ * std::nearbyint(ry / L_);
     rz -= L_ * std::nearbyint(rz / L_);
-    const int a = sp_[i], b = sp_[j];
+    const int a = p_[i].sp, b = p_[j].sp;
     double alpha = force_elastic_ ? 1.0 : alpha_[a * s_ + b];
     if (tc_abs_ > 0.0 && (now_ - last_coll_[i] < tc_abs_ || now_ - last_coll_[j] < tc_abs_)) {
       if (alpha < 1.0) ++tc_elastic_;
       alpha = 1.0;
     }
     const physics::CollisionResult res =
-        physics::collide(rx, ry, rz, vx_[i] - vx_[j], vy_[i] - vy_[j], vz_[i] - vz_[j], mass_[a], mass_[b], alpha);
-    vx_[i] += res.dvix; vy_[i] += res.dviy; vz_[i] += res.dviz;
-    vx_[j] += res.dvjx; vy_[j] += res.dvjy; vz_[j] += res.dvjz;
+        physics::collide(rx, ry, rz, p_[i].vx - p_[j].vx, p_[i].vy - p_[j].vy, p_[i].vz - p_[j].vz, mass_[a], mass_[b], alpha);
+    p_[i].vx += res.dvix; p_[i].vy += res.dviy; p_[i].vz += res.dviz;
+    p_[j].vx += res.dvjx; p_[j].vy += res.dvjy; p_[j].vz += res.dvjz;
     KE_ -= res.dissipated;
     virial_ += sig_[a * s_ + b] * res.impulse;
     last_coll_[i] = last_coll_[j] = now_;
-    ++counter_[i];
-    ++counter_[j];
+    ++p_[i].counter;
+    ++p_[j].counter;
     ++ncoll_;
     ++pair_coll_[std::min(a, b) * s_ + std::max(a, b)];
-    if (log_on_) log_.push_back(CollisionRecord{std::min(i, j), std::max(i, j), now_});
+    if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), now_});
     predict_collision(i);
     heap_update(i, event_key(i));
     predict_collision(j);
     heap_update(j, event_key(j));
     update_temperature();
     if (rescale_ && KE_ < 0.5 * KE_target_) rescale_velocities();
+    else if (need_wrap_) {  // some particle drifted 100 box lengths: wrap everybody (fast path only)
+      synchronise();
+      for (std::size_t k = 0; k < heap_.size(); ++k) heap_[k].t = event_key(heap_[k].id);
+      heapify();
+    }
   }
 
   void update_temperature() {
@@ -499,7 +543,7 @@ class EventEngine::Impl {
   double exact_kinetic_energy() const {
     double ke = 0.0;
     for (std::int32_t i = 0; i < N_; ++i)
-      ke += 0.5 * mass_[sp_[i]] * (vx_[i] * vx_[i] + vy_[i] * vy_[i] + vz_[i] * vz_[i]);
+      ke += 0.5 * mass_[p_[i].sp] * (p_[i].vx * p_[i].vx + p_[i].vy * p_[i].vy + p_[i].vz * p_[i].vz);
     return ke;
   }
 
@@ -507,16 +551,17 @@ class EventEngine::Impl {
   void synchronise() {
     for (std::int32_t i = 0; i < N_; ++i) {
       advance_particle(i);
-      const double kx = std::floor(x_[i] / L_), ky = std::floor(y_[i] / L_), kz = std::floor(z_[i] / L_);
-      x_[i] -= kx * L_;
-      y_[i] -= ky * L_;
-      z_[i] -= kz * L_;
+      const double kx = std::floor(p_[i].x / L_), ky = std::floor(p_[i].y / L_), kz = std::floor(p_[i].z / L_);
+      p_[i].x -= kx * L_;
+      p_[i].y -= ky * L_;
+      p_[i].z -= kz * L_;
       if (!reference_) {
-        img_[3 * i] = static_cast<std::int16_t>(img_[3 * i] - static_cast<int>(kx));
-        img_[3 * i + 1] = static_cast<std::int16_t>(img_[3 * i + 1] - static_cast<int>(ky));
-        img_[3 * i + 2] = static_cast<std::int16_t>(img_[3 * i + 2] - static_cast<int>(kz));
+        p_[i].img[0] = static_cast<std::int8_t>(p_[i].img[0] - static_cast<int>(kx));
+        p_[i].img[1] = static_cast<std::int8_t>(p_[i].img[1] - static_cast<int>(ky));
+        p_[i].img[2] = static_cast<std::int8_t>(p_[i].img[2] - static_cast<int>(kz));
       }
     }
+    need_wrap_ = false;
   }
 
   void rescale_velocities() {
@@ -528,10 +573,11 @@ class EventEngine::Impl {
     const double ke = exact_kinetic_energy();
     if (!(ke > 0.0)) throw core::RunError("event engine: kinetic energy is zero, cannot rescale");
     const double f = std::sqrt(KE_target_ / ke);
+    need_wrap_ = false;
     for (std::int32_t i = 0; i < N_; ++i) {
-      vx_[i] *= f;
-      vy_[i] *= f;
-      vz_[i] *= f;
+      p_[i].vx *= f;
+      p_[i].vy *= f;
+      p_[i].vz *= f;
     }
     KE_ = exact_kinetic_energy();
     ln_scale_ += std::log(f);
@@ -588,31 +634,31 @@ class EventEngine::Impl {
   }
 
   // ---- observation -------------------------------------------------------------------------
-  double pos(const std::vector<double>& x, const std::vector<double>& v, std::int32_t i) const {
-    return x[i] + v[i] * (now_ - t_[i]);
-  }
+  double pos_x(std::int32_t i) const { return p_[i].x + p_[i].vx * (now_ - p_[i].t); }
+  double pos_y(std::int32_t i) const { return p_[i].y + p_[i].vy * (now_ - p_[i].t); }
+  double pos_z(std::int32_t i) const { return p_[i].z + p_[i].vz * (now_ - p_[i].t); }
 
   double min_gap_impl(bool relative) const {
     double g = std::numeric_limits<double>::infinity();
     auto gap = [&](std::int32_t i, std::int32_t j, int kx, int ky, int kz) {
-      const double rx = (pos(x_, vx_, i) - pos(x_, vx_, j)) - kx * L_;
-      const double ry = (pos(y_, vy_, i) - pos(y_, vy_, j)) - ky * L_;
-      const double rz = (pos(z_, vz_, i) - pos(z_, vz_, j)) - kz * L_;
-      const double sab = sig_[sp_[i] * s_ + sp_[j]];
+      const double rx = (pos_x(i) - pos_x(j)) - kx * L_;
+      const double ry = (pos_y(i) - pos_y(j)) - ky * L_;
+      const double rz = (pos_z(i) - pos_z(j)) - kz * L_;
+      const double sab = sig_[p_[i].sp * s_ + p_[j].sp];
       const double d = std::sqrt(rx * rx + ry * ry + rz * rz) - sab;
       g = std::min(g, relative ? d / sab : d);
     };
     if (reference_) {
       for (std::int32_t i = 0; i < N_; ++i)
         for (std::int32_t j = i + 1; j < N_; ++j) {
-          const double dx = pos(x_, vx_, i) - pos(x_, vx_, j), dy = pos(y_, vy_, i) - pos(y_, vy_, j),
-                       dz = pos(z_, vz_, i) - pos(z_, vz_, j);
+          const double dx = pos_x(i) - pos_x(j), dy = pos_y(i) - pos_y(j),
+                       dz = pos_z(i) - pos_z(j);
           gap(i, j, static_cast<int>(std::nearbyint(dx / L_)), static_cast<int>(std::nearbyint(dy / L_)),
               static_cast<int>(std::nearbyint(dz / L_)));
         }
     } else {
       for (std::int32_t i = 0; i < N_; ++i) {
-        const int r = range_a_[sp_[i]];
+        const int r = range_a_[p_[i].sp];
         const int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
         for_cells(i, lo, hi, [&](std::int32_t j, int kx, int ky, int kz) {
           if (j > i) gap(i, j, kx, ky, kz);
@@ -631,15 +677,15 @@ class EventEngine::Impl {
     o.tau = tau_ + 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     double P[3] = {0, 0, 0}, M = 0;
     for (std::int32_t i = 0; i < N_; ++i) {
-      const double m = mass_[sp_[i]];
-      P[0] += m * vx_[i]; P[1] += m * vy_[i]; P[2] += m * vz_[i];
+      const double m = mass_[p_[i].sp];
+      P[0] += m * p_[i].vx; P[1] += m * p_[i].vy; P[2] += m * p_[i].vz;
       M += m;
     }
     const double V[3] = {P[0] / M, P[1] / M, P[2] / M};
     std::vector<double> sum(static_cast<std::size_t>(s_), 0.0);
     for (std::int32_t i = 0; i < N_; ++i) {
-      const double ux = vx_[i] - V[0], uy = vy_[i] - V[1], uz = vz_[i] - V[2];
-      sum[sp_[i]] += mass_[sp_[i]] * (ux * ux + uy * uy + uz * uz);
+      const double ux = p_[i].vx - V[0], uy = p_[i].vy - V[1], uz = p_[i].vz - V[2];
+      sum[p_[i].sp] += mass_[p_[i].sp] * (ux * ux + uy * uy + uz * uz);
     }
     o.T_i.resize(static_cast<std::size_t>(s_));
     o.T = 0.0;
@@ -666,17 +712,19 @@ class EventEngine::Impl {
     sn.cpp = 2.0 * static_cast<double>(ncoll_) / N_;
     sn.tau = tau_ + 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     sn.x.resize(N_); sn.y.resize(N_); sn.z.resize(N_);
-    sn.vx = vx_; sn.vy = vy_; sn.vz = vz_;
+    sn.vx.resize(N_); sn.vy.resize(N_); sn.vz.resize(N_);
     sn.species.resize(N_);
     auto wrap = [&](double v) {
       double w = v - L_ * std::floor(v / L_);
       return w >= L_ ? 0.0 : w;
     };
     for (std::int32_t i = 0; i < N_; ++i) {
-      sn.x[i] = wrap(pos(x_, vx_, i));
-      sn.y[i] = wrap(pos(y_, vy_, i));
-      sn.z[i] = wrap(pos(z_, vz_, i));
-      sn.species[i] = sp_[i];
+      const std::int32_t k = id_[i];
+      sn.x[k] = wrap(pos_x(i));
+      sn.y[k] = wrap(pos_y(i));
+      sn.z[k] = wrap(pos_z(i));
+      sn.species[k] = p_[i].sp;
+      sn.vx[k] = p_[i].vx; sn.vy[k] = p_[i].vy; sn.vz[k] = p_[i].vz;
     }
     sn.mass = mass_;
     sn.diameter.resize(static_cast<std::size_t>(s_));
@@ -686,8 +734,8 @@ class EventEngine::Impl {
 
   std::size_t memory_bytes() const {
     auto b = [](const auto& v) { return v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
-    return b(x_) + b(y_) + b(z_) + b(vx_) + b(vy_) + b(vz_) + b(t_) + b(sp_) + b(lc_) + b(img_) + b(next_) +
-           b(prev_) + b(head_) + b(counter_) + b(coll_time_) + b(partner_) + b(partner_count_) + b(last_coll_) +
+    return b(p_) + b(lc_) + b(id_) + b(next_) +
+           b(head_) + b(coll_time_) + b(partner_) + b(partner_count_) + b(last_coll_) +
            b(heap_) + b(hpos_);
   }
 
@@ -704,12 +752,13 @@ class EventEngine::Impl {
   double w_ = 0;
   std::vector<int> range_ab_, range_a_;
   std::vector<std::vector<int>> layers_;
-  std::vector<std::int32_t> head_, next_, prev_;
-  std::vector<std::int16_t> lc_, img_;
+  std::vector<std::int32_t> head_, next_;
+  std::vector<std::int16_t> lc_;
+  std::vector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
+  bool need_wrap_ = false;
   // particles
-  std::vector<double> x_, y_, z_, vx_, vy_, vz_, t_;
-  std::vector<std::uint8_t> sp_;
-  std::vector<std::uint32_t> counter_, partner_count_;
+  std::vector<Particle> p_;  // one 64-byte cache line per particle
+  std::vector<std::uint32_t> partner_count_;
   std::vector<double> coll_time_, last_coll_;
   std::vector<std::int32_t> partner_;
   std::vector<HeapEntry> heap_;
@@ -754,10 +803,10 @@ double EventEngine::kinetic_energy() const { return impl_->exact_kinetic_energy(
 void EventEngine::momentum(double p[3]) const {
   p[0] = p[1] = p[2] = 0.0;
   for (std::int32_t i = 0; i < impl_->N_; ++i) {
-    const double m = impl_->mass_[impl_->sp_[i]];
-    p[0] += m * impl_->vx_[i];
-    p[1] += m * impl_->vy_[i];
-    p[2] += m * impl_->vz_[i];
+    const double m = impl_->mass_[impl_->p_[i].sp];
+    p[0] += m * impl_->p_[i].vx;
+    p[1] += m * impl_->p_[i].vy;
+    p[2] += m * impl_->p_[i].vz;
   }
 }
 std::uint64_t EventEngine::collisions() const { return impl_->ncoll_; }

@@ -70,7 +70,21 @@ TEST(AnalysisDetector, DominantButSaturatedIsStableAndFlagged) {
   EXPECT_EQ(r.verdict, ga::Verdict::stable);
   EXPECT_TRUE(r.transverse.dominates);
   EXPECT_FALSE(r.transverse.growing);
-  EXPECT_NE(r.reason.find("saturated"), std::string::npos);
+  EXPECT_FALSE(r.transverse.saturated);  // it never grew: a steady (if enhanced) plateau
+  EXPECT_NE(r.reason.find("steady plateau"), std::string::npos);
+}
+
+TEST(AnalysisDetector, VortexThatGrewAndSaturatedIsUnstable) {
+  // Grows at 0.08 per cpp in ln E from t = 60 and saturates at E = 40 (t ~ 106): flat over the final window.
+  auto perp = [](int i, double c) { return i == 0 ? std::min(40.0, 1.0 + std::exp(0.08 * (c - 60))) : 1.0; };
+  const auto r = ga::detect_vortex(series(300, perp, flat, 0.1, 6), ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
+  EXPECT_TRUE(r.transverse.saturated);
+  EXPECT_FALSE(r.transverse.growing);
+  // growth between the windows [20, 70] (mean of ln E ~ ln 1.5) and [250, 300] (ln 40): about 20 (30 % margin)
+  EXPECT_NEAR(r.transverse.growth_since_skip, 40 / 1.6, 0.3 * 25);
+  ASSERT_TRUE(r.vortex_onset_cpp.has_value());
+  EXPECT_NEAR(*r.vortex_onset_cpp, 60 + std::log(2.0) / 0.08, 8.0);  // as above: noiseless 68.7 cpp
 }
 
 TEST(AnalysisDetector, GrowingDensityModesAreReportedAsClusters) {

@@ -10,8 +10,12 @@
 ///  * growth: the least-squares slope of ln E_low against cpp over the window is positive by more than
 ///    growth_sigma standard errors; the standard error is inflated by sqrt((1 + rho)/(1 - rho)), rho the lag-1
 ///    autocorrelation of the residuals, because successive records are correlated.
-/// Unstable when both hold; stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp
-/// or the window holds fewer than min_records records.
+/// Unstable when both hold. Also unstable ("saturated vortex") when dominance holds, the slope is not
+/// significant, but the lowest shell has grown by at least F between the first window after skip_cpp and the
+/// final window: a vortex that grew and saturated within the run is not a stable state (methods.md §3.4:
+/// stable means a monotone, saturated spectrum), whereas an enhanced but steady plateau never grew.
+/// Stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp or the window holds
+/// fewer than min_records records.
 /// vortex_onset_cpp: the first record time (>= skip_cpp) from which E_low(t) >= F E_high(t) holds at every
 /// later record, reported when the verdict is unstable. The same test on E_density reports density growth
 /// (clusters) and cluster_onset_cpp.
@@ -58,7 +62,11 @@ struct ShellTrend {
   double slope_error = 0;       ///< its standard error (correlation-inflated)
   bool dominates = false;
   bool growing = false;
-  std::optional<double> onset_cpp;  ///< first time of persistent dominance (only when dominates && growing)
+  /// exp(mean ln E_low over the final window - mean over the first window after skip_cpp); 0 when the
+  /// run is too short for two separate windows.
+  double growth_since_skip = 0;
+  bool saturated = false;           ///< dominates, not growing now, but grew by >= F since the transient
+  std::optional<double> onset_cpp;  ///< first time of persistent dominance (when dominates && (growing || saturated))
 };
 
 struct DetectorResult {
@@ -70,7 +78,7 @@ struct DetectorResult {
   ShellTrend density;            ///< the same test on E_density (clusters)
   std::optional<double> vortex_onset_cpp;   ///< = transverse.onset_cpp when unstable
   std::optional<double> cluster_onset_cpp;  ///< = density.onset_cpp when the density modes grow
-  bool clusters() const { return density.dominates && density.growing; }
+  bool clusters() const { return density.dominates && (density.growing || density.saturated); }
 };
 
 /// Judge one run. Records must be in increasing cpp and carry one entry per shell of the series.

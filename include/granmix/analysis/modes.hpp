@@ -82,5 +82,10 @@ struct RelaxationFit {
 /// Relaxation rates and the zeta0*/eta* fit from one (stable) run's mode records.
 /// Throws core::InputError for invalid settings or units, or records without w_perp of the series' size.
 RelaxationFit fit_relaxation(const ModeSeries& series, const ReducedUnits& units, const RelaxationSettings& settings);
+/// The same over independent runs (replicates) of one system: correlations are averaged over the time origins
+/// of all runs (lag pairs never cross from one run to the next) and the jackknife blocks span the concatenated
+/// origins. All series must share L, shells and vectors.
+RelaxationFit fit_relaxation(const std::vector<ModeSeries>& runs, const ReducedUnits& units,
+                             const RelaxationSettings& settings);
 
 }  // namespace granmix::analysis

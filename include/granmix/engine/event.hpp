@@ -4,16 +4,19 @@
 /// restitution alpha_ij) in a periodic cube.
 ///
 /// Design (see also ARCHITECTURE.md, "The event engine"):
-/// - Particles are stored as a structure of arrays and advanced lazily: each carries the time t_i
-///   at which its stored position is valid (its last velocity change); positions are unwrapped
-///   (no image copies), and cells are indexed by unwrapped integer cell coordinates.
+/// - Particles are advanced lazily: each carries the time t_i at which its stored position is valid
+///   (its last velocity change). The kinematic state (position, t_i, velocity, species, collision
+///   counter, periodic image) is one 64-byte cache line per particle (array of structs: the
+///   neighbour loops gather random particles); particles are sorted into cell order at start.
+///   Positions are unwrapped (no image copies): a per-particle image count maps them to cells;
+///   positions are wrapped whenever all particles are synchronised (rescaling, or drift > 100 L).
 /// - Cells: one cubic grid of width w, but a per-species-pair search range r_ab = ceil(sigma_ab/w)
 ///   (so w can be smaller than the largest diameter when that pays off, e.g. at size ratio 3-4 with
 ///   few large spheres). w is chosen by a small cost model; at most ~2 cells per particle.
 /// - Queue: one entry per particle (an indexed binary heap keyed on that particle's earliest event:
 ///   its best predicted collision or its next cell crossing). A predicted collision stores the
 ///   partner's event counter; it is stale (and the particle is simply re-predicted) when the
-///   partner has collided since. Memory stays ~125 bytes per particle.
+///   partner has collided since. Memory: 130 bytes per particle (measured peak RSS <= 146).
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
 ///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and
 ///   the all-pairs reference mode produce the same collision sequence.

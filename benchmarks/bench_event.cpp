@@ -1,0 +1,55 @@
+/// \file bench_event.cpp
+/// Whole-run speed driver of the event engine (not a timed test): binary x1 = 0.5, m1/m2 = 2,
+/// alpha = 0.9, phi = 0.2, from a random start, one thread, rescaling on.
+/// Usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0]
+/// Prints collisions/s, events per collision, peak RSS per particle (above the process baseline)
+/// and the engine's own array bytes per particle.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+
+#include "granmix/core/initial_state.hpp"
+#include "granmix/engine/event.hpp"
+
+namespace {
+/// Resident set size in bytes: peak (VmHWM) or current (VmRSS) from /proc/self/status (0 if unavailable).
+long long rss_bytes(const char* key) {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind(key, 0) == 0) return std::atoll(line.c_str() + std::string(key).size()) * 1024LL;
+  return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
+  const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
+  const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;
+  const bool reference = argc > 4 && std::atoi(argv[4]) != 0;
+  const long long base = rss_bytes("VmRSS:");
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, ratio, 0.2, 0.9, 0.9, 0.9);
+  sc.engine.reference = reference;
+  const auto box = granmix::core::box_for_count(sc.mixture, N);
+  const auto t0 = std::chrono::steady_clock::now();
+  granmix::engine::EventEngine e(sc, box, 1);
+  const auto t1 = std::chrono::steady_clock::now();
+  e.advance_to_cpp(cpp);
+  const auto t2 = std::chrono::steady_clock::now();
+  const double setup = std::chrono::duration<double>(t1 - t0).count();
+  const double secs = std::chrono::duration<double>(t2 - t1).count();
+  const double coll = static_cast<double>(e.collisions());
+  const long long peak = rss_bytes("VmHWM:");
+  std::printf("N=%lld size_ratio=%g cpp=%g cells/side=%d\n", N, ratio, cpp, e.cells_per_side());
+  std::printf("setup_s=%.3f run_s=%.3f collisions=%.0f\n", setup, secs, coll);
+  std::printf("collisions_per_second=%.4g\n", coll / secs);
+  std::printf("events_per_collision=%.4f\n", static_cast<double>(e.events()) / coll);
+  std::printf("peak_rss_bytes_per_particle=%.1f (above a baseline of %lld bytes)\n",
+              static_cast<double>(peak - base) / static_cast<double>(N), base);
+  std::printf("engine_bytes_per_particle=%.1f\n", static_cast<double>(e.memory_bytes()) / static_cast<double>(N));
+  std::printf("min_gap=%.3g\n", e.min_gap());
+  return e.min_gap() < -1e-9 ? 1 : 0;
+}

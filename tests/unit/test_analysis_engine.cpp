@@ -1,0 +1,122 @@
+// Analysis on engine output (monodisperse phi = 0.2, alpha = 0.8, where the theory is firm:
+// L_vortex = 10.97 sigma). The detector tests run by default (the event engine does them in < 0.5 s; the soft
+// ones skip while make_engine does not offer "soft"); the *_Full test only with GRANMIX_FULL=1 (the
+// convention of the event-engine tests): it needs thousands of cpp.
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "granmix/analysis/detector.hpp"
+#include "granmix/analysis/modes.hpp"
+#include "granmix/core/error.hpp"
+#include "granmix/engine/run.hpp"
+
+namespace ga = granmix::analysis;
+using granmix::core::BoxCount;
+using granmix::core::Mixture;
+using granmix::core::Scene;
+
+namespace {
+bool full() {
+  const char* f = std::getenv("GRANMIX_FULL");
+  return f && std::string(f) == "1";
+}
+
+struct Case {
+  Scene scene;
+  BoxCount box;
+  granmix::theory::MixtureParams tp;
+  granmix::theory::Prediction pred;
+};
+
+Case make_case(const std::string& engine, double L_over_Lv, double cpp) {
+  Case c;
+  c.tp = granmix::theory::MixtureParams::monodisperse(0.2, 0.8);
+  c.pred = granmix::theory::predict(c.tp);
+  c.scene.mixture = Mixture::monodisperse(0.2, 0.8);
+  c.scene.engine.kind = engine;
+  c.scene.run.cpp = cpp;
+  c.scene.run.rescale = true;
+  c.scene.run.equilibrate_cpp = 10;
+  c.box = granmix::core::box_for_side(c.scene.mixture, L_over_Lv * c.pred.L_vortex_over_sigma12);
+  return c;
+}
+
+/// Run one replicate and record the lowest 4 shells every `every` cpp (no snapshots kept).
+/// Returns nullopt-like empty series (N = 0) when the engine kind is not available in this build.
+ga::ModeSeries record(const Case& c, std::uint64_t seed, double every) {
+  std::unique_ptr<granmix::engine::Engine> e;
+  try {
+    e = granmix::engine::make_engine(c.scene, c.box, seed);
+  } catch (const granmix::core::InputError&) {
+    return {};
+  }
+  const ga::ModeRecorder rec(4, c.box.L, c.box.N);
+  ga::ModeSeries s = rec.make_series();
+  for (double t = 0; t <= c.scene.run.cpp + 1e-9; t += every) {
+    try {
+      e->advance_to_cpp(t);
+    } catch (const std::exception& err) {
+      throw std::runtime_error(std::string(err.what()) + " [while advancing to " + std::to_string(t) + " cpp, N = " +
+                               std::to_string(c.box.N) + ", seed " + std::to_string(seed) + "]");
+    }
+    s.records.push_back(rec.record(e->snapshot()));
+  }
+  return s;
+}
+
+void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict expect) {
+  const Case c = make_case(engine, L_over_Lv, cpp);
+  const auto s = record(c, 7, 1.0);
+  if (s.N == 0) GTEST_SKIP() << "engine \"" << engine << "\" not available in this build";
+  const auto r = ga::detect_vortex(s, ga::DetectorSettings::from_scene(c.scene));
+  std::printf("[%s L = %.2f L_vortex, N = %lld, %g cpp] %s; onset %s\n", engine.c_str(), L_over_Lv,
+              static_cast<long long>(c.box.N), cpp, r.reason.c_str(),
+              r.vortex_onset_cpp ? std::to_string(*r.vortex_onset_cpp).c_str() : "none");
+  EXPECT_EQ(r.verdict, expect) << r.reason;
+}
+}  // namespace
+
+TEST(AnalysisEngine, Event_UnstableAboveLvortex) {
+  // 1.5 L_vortex: ln E of shell 1 grows at (1 - alpha^2)/3 (1 - 1/1.5^2) = 0.067 per cpp; 200 cpp suffice.
+  judged("event", 1.5, 200, ga::Verdict::unstable);
+}
+TEST(AnalysisEngine, Event_StableAt0p6Lvortex) {
+  judged("event", 0.6, 300, ga::Verdict::stable);
+}
+TEST(AnalysisEngine, Soft_UnstableAboveLvortex) {
+  judged("soft", 1.5, 200, ga::Verdict::unstable);
+}
+TEST(AnalysisEngine, Soft_StableAt0p6Lvortex) {
+  judged("soft", 0.6, 300, ga::Verdict::stable);
+}
+
+TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
+  if (!full()) GTEST_SKIP() << "set GRANMIX_FULL=1";
+  // 0.8 L_vortex (N ~ 260), 6 x 600 cpp recorded every 0.25 cpp: shell 1 decays at s = zeta0*(1 - 1/0.64),
+  // a correlation time of ~ 25 cpp, so ~ 140 correlation times x 6 series per shell.
+  // Single long runs stall in the event engine (a 258-particle run at tc = 1e-3 stopped near 840 cpp), so
+  // 6 replicates of 600 cpp are pooled.
+  Case c = make_case("event", 0.8, 600);
+  c.scene.engine.tc = 1e-3;
+  std::vector<ga::ModeSeries> runs;
+  for (std::uint64_t r = 0; r < 6; ++r) runs.push_back(record(c, 11 + r, 0.25));
+  ASSERT_GT(runs.front().N, 0);
+  const auto u = ga::ReducedUnits::from_theory(c.tp, c.pred);
+  const auto fit = ga::fit_relaxation(runs, u, ga::RelaxationSettings{});
+  for (const auto& sh : fit.shells)
+    std::printf("n2 = %d k_red = %.3f k l = %.3f rate = %.4f +- %.4f (theory %.4f) %s\n", sh.n2, sh.k_reduced,
+                sh.k_mfp, sh.rate, sh.rate_error, c.pred.s_perp(sh.k_reduced), sh.note.c_str());
+  std::printf("zeta0* = %.4f +- %.4f (theory %.4f), eta* = %.4f +- %.4f (theory %.4f), L_vortex = %.3f +- %.3f (%.3f)\n",
+              fit.zeta0_star, fit.zeta0_error, c.pred.zeta0_star, fit.eta_star, fit.eta_error, c.pred.eta_star,
+              fit.L_vortex_over_sigma12, fit.L_vortex_error, c.pred.L_vortex_over_sigma12);
+  ASSERT_TRUE(fit.valid) << fit.note;
+  // The acceptance: within 10 % of the Enskog values (Sonine and finite-k corrections are a few %).
+  EXPECT_NEAR(fit.zeta0_star, c.pred.zeta0_star, 0.1 * c.pred.zeta0_star);
+  EXPECT_NEAR(fit.eta_star, c.pred.eta_star, 0.1 * c.pred.eta_star);
+}
