@@ -8,19 +8,23 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/theory/sources.cmake)
 # granmix_analysis: spectra, vortex detector, transverse-mode relaxation (core + FFTW).
 include(${CMAKE_CURRENT_SOURCE_DIR}/analysis/sources.cmake)
 
-# granmix_event: event-driven hard spheres + the run driver shared by both engines.
+# granmix_event: event-driven hard spheres.
 include(${CMAKE_CURRENT_SOURCE_DIR}/event/sources.cmake)
 
 # granmix_soft: the Kokkos soft-sphere engine (kernels/ does the work).
 include(${CMAKE_CURRENT_SOURCE_DIR}/soft/sources.cmake)
+
+# granmix_run: the run driver shared by both engines (samples, mode records, detector, replicates).
+add_library(granmix_run STATIC engine/run.cpp)
+target_link_libraries(granmix_run PUBLIC granmix_event granmix_soft granmix_analysis granmix_theory PRIVATE granmix_warnings)
 
 # granmix_io: scene parsing/validation (toml++), HDF5 output.
 add_library(granmix_io STATIC io/scene.cpp io/h5.cpp)
 target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP HDF5::HDF5 granmix_warnings)
 
 # The command-line program.
-add_executable(granmix cli/main.cpp cli/common.cpp)
-target_link_libraries(granmix PRIVATE granmix_io granmix_theory granmix_event granmix_soft granmix_kernels granmix_warnings)
+add_executable(granmix cli/main.cpp cli/common.cpp cli/run_cmd.cpp)
+target_link_libraries(granmix PRIVATE granmix_io granmix_run granmix_analysis granmix_theory granmix_kernels granmix_warnings)
 if(TARGET CLI11::CLI11)
   target_link_libraries(granmix PRIVATE CLI11::CLI11)
 endif()

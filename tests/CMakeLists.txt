@@ -50,6 +50,18 @@ function(granmix_add_kernel_test name source)
   endforeach()
 endfunction()
 
+# A test that needs Kokkos initialised but runs on the default execution space only (e.g.
+# engine-level tests through the run driver). Usage: granmix_add_kokkos_test(name source lib...)
+function(granmix_add_kokkos_test name source)
+  granmix_find_test_source(src ${source})
+  add_executable(${name} ${src} ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
+  target_link_libraries(${name} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
+  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900)
+endfunction()
+
 add_subdirectory(unit)
 add_subdirectory(kernels)
 add_subdirectory(cli)

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "common.hpp"
+#include "run_cmd.hpp"
 #include "granmix/core/error.hpp"
 #include "granmix/io/json.hpp"
 #include "granmix/io/scene.hpp"
@@ -191,6 +192,18 @@ int theory_cmd(const TheoryArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Kokkos's own flags (--kokkos-threads, --kokkos-num-threads, ...) pass through to Kokkos when
+  // the soft engine starts it; CLI11 never sees them.
+  std::vector<std::string> kokkos_args;
+  std::vector<char*> args;
+  for (int i = 0; i < argc; ++i) {
+    if (i > 0 && std::string(argv[i]).rfind("--kokkos-", 0) == 0)
+      kokkos_args.emplace_back(argv[i]);
+    else
+      args.push_back(argv[i]);
+  }
+  argc = static_cast<int>(args.size());
+  argv = args.data();
   CLI::App app{
       "granmix: Enskog theory and simulations of the vortex instability of freely cooling granular mixtures\n"
       "(Mitrano, Garzo & Hrenya, PRE 89, 020201(R) (2014))"};
@@ -226,6 +239,31 @@ int main(int argc, char** argv) {
   th->add_flag("--json", ta.json, "print one JSON object");
   th->add_option("--sweep", ta.sweep, "KEY=START:STOP:STEP, KEY in x1, mass-ratio, size-ratio, phi, alpha: CSV output");
 
+  // run / modes
+  cli::RunArgs ra;
+  auto add_run_options = [&ra](CLI::App* c) {
+    c->add_option("SCENE", ra.scene, "scene file (TOML)")->required();
+    c->add_option("--set", ra.sets, "override a scene key: section.key=value (repeatable)");
+    c->add_option("--engine", ra.engine, "event or soft (overrides engine.kind)");
+    c->add_option("--out", ra.out, "HDF5 output file (overrides output.file)");
+    c->add_option("--replicates", ra.replicates, "independent seeds run.seed, run.seed+1, ... (overrides run.replicates)");
+    c->add_option("--threads", ra.threads, "threads for event-engine replicates (overrides run.threads; 0: all)");
+    c->add_flag("--json", ra.json, "print one JSON object");
+    c->add_flag("--quiet", ra.quiet, "no progress line on stderr");
+  };
+  auto* run = app.add_subcommand("run", "Simulate a scene (replicates) and compare with the Enskog theory; HDF5 output");
+  add_run_options(run);
+  auto* modes = app.add_subcommand(
+      "modes", "Measure zeta0*, eta*, k_c and L_vortex from transverse-mode relaxation in one stable box");
+  add_run_options(modes);
+  std::string spec_file;
+  bool spec_json = false;
+  int spec_grid = 0;
+  auto* spectrum = app.add_subcommand("spectrum", "Shell spectra of a run's last snapshot and the vortex verdict");
+  spectrum->add_option("FILE", spec_file, "HDF5 file written by granmix run")->required();
+  spectrum->add_flag("--json", spec_json, "print one JSON object");
+  spectrum->add_option("--grid", spec_grid, "also the whole spectrum on an M^3 CIC grid (FFTW), e.g. 64");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -243,6 +281,9 @@ int main(int argc, char** argv) {
     if (check->parsed()) return scene_check(scene_file, sets);
     if (keys->parsed()) return scene_keys();
     if (th->parsed()) return theory_cmd(ta);
+    if (run->parsed()) return cli::run_cmd(ra, kokkos_args);
+    if (modes->parsed()) return cli::modes_cmd(ra, kokkos_args);
+    if (spectrum->parsed()) return cli::spectrum_cmd(spec_file, spec_json, spec_grid);
   } catch (const InputError& e) {
     std::cerr << "granmix: error: " << e.what() << "\n";
     return 2;

@@ -2,6 +2,7 @@
 /// The shared run driver: sampling, summary figures, replicates on std::threads.
 #include "granmix/engine/run.hpp"
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -13,6 +14,7 @@
 
 #include "granmix/core/error.hpp"
 #include "granmix/engine/event.hpp"
+#include "granmix/engine/soft.hpp"
 #include "granmix/theory/enskog.hpp"
 
 namespace granmix::engine {
@@ -46,8 +48,7 @@ MeanError mean_error(const std::vector<double>& v) {
 
 std::unique_ptr<Engine> make_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed) {
   if (scene.engine.kind == "event") return std::make_unique<EventEngine>(scene, box, seed);
-  if (scene.engine.kind == "soft")
-    throw core::InputError("engine.kind = \"soft\": the soft-sphere engine is not available in this build yet");
+  if (scene.engine.kind == "soft") return make_soft_engine(scene, box, seed);
   throw core::InputError("engine.kind = \"" + scene.engine.kind + "\" is not one of \"event\", \"soft\"");
 }
 
@@ -109,7 +110,8 @@ Summary summarise(const core::Scene& scene, const core::BoxCount& box, const std
   return out;
 }
 
-RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed) {
+RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, int replicate,
+                  const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!(scene.run.sample_every_cpp > 0.0))
     throw core::InputError("run.sample_every_cpp = " + num(scene.run.sample_every_cpp) + " must be > 0");
@@ -118,27 +120,80 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
   r.seed = seed;
   std::unique_ptr<Engine> e = make_engine(scene, box, seed);
   const auto t1 = std::chrono::steady_clock::now();
-  r.series.push_back(e->observe());
-  const double every = scene.run.sample_every_cpp;
-  const long nsamples = static_cast<long>(std::ceil(scene.run.cpp / every - 1e-9));
-  for (long k = 1; k <= nsamples; ++k) {
-    const double target = std::min(scene.run.cpp, static_cast<double>(k) * every);
-    e->advance_to_cpp(target);
-    r.series.push_back(e->observe());
+
+  // Three schedules on one cpp axis: samples, mode records, snapshots. Each is counted by an
+  // integer so floating-point steps never drift; the engine advances to the nearest due one.
+  const double total = scene.run.cpp;
+  struct Schedule {
+    double every;
+    long done = 0;
+    bool on;
+    double next(double end) const { return on ? std::min(end, static_cast<double>(done + 1) * every) : end + 1; }
+  };
+  const bool vortex = scene.analysis.vortex;
+  const bool snaps = options.keep_snapshots && replicate == 0;
+  Schedule sample{scene.run.sample_every_cpp, 0, true};
+  Schedule modes{scene.analysis.modes_every_cpp, 0, vortex};
+  Schedule snap{scene.output.snapshots_every_cpp > 0 ? scene.output.snapshots_every_cpp : total, 0, snaps};
+  std::optional<analysis::ModeRecorder> recorder;
+  if (vortex) {
+    recorder.emplace(scene.analysis.shells, box.L, box.N);
+    r.modes = recorder->make_series();
+  }
+  auto record_all = [&](bool s_due, bool m_due, bool p_due) {
+    if (s_due) r.series.push_back(e->observe());
+    if (m_due || p_due) {
+      const core::Snapshot sn = e->snapshot();
+      if (m_due) r.modes.records.push_back(recorder->record(sn));
+      if (p_due) r.snapshots.push_back(sn);
+    }
+  };
+  try {
+    record_all(true, vortex, snaps);
+    const double eps = 1e-12 * std::max(1.0, total);
+    double reached = 0.0;
+    while (reached < total - eps) {
+      const double target = std::min({sample.next(total), modes.next(total), snap.next(total)});
+      e->advance_to_cpp(target);
+      reached = target;
+      const bool end = reached >= total - eps;
+      const bool s_due = reached >= sample.next(total) - eps;
+      const bool m_due = modes.on && reached >= modes.next(total) - eps;
+      const bool p_due = snap.on && reached >= snap.next(total) - eps;
+      if (s_due) ++sample.done;
+      if (m_due) ++modes.done;
+      if (p_due) ++snap.done;
+      record_all(s_due || end, m_due, p_due);
+      if (s_due && options.progress) options.progress(replicate, reached, total);
+      if (end) break;
+    }
+  } catch (const core::RunError& err) {
+    if (options.rethrow) throw;
+    r.error = err.what();
   }
   const auto t2 = std::chrono::steady_clock::now();
+  if (scene.engine.kind == "soft") r.soft = soft_stats(*e);
   r.summary = summarise(scene, box, r.series);
   r.summary.wall_seconds = std::chrono::duration<double>(t2 - t0).count();
   const double cool = std::chrono::duration<double>(t2 - t1).count();
   r.summary.collisions_per_second = cool > 0 ? r.summary.collisions / cool : 0.0;
+  if (vortex) {
+    r.detector = analysis::detect_vortex(r.modes, analysis::DetectorSettings::from_scene(scene));
+    r.summary.vortex_unstable = r.detector->verdict == analysis::Verdict::unstable ? 1.0 : 0.0;
+    if (r.detector->vortex_onset_cpp) r.summary.vortex_onset_cpp = *r.detector->vortex_onset_cpp;
+  }
   return r;
 }
 
-ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads) {
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads,
+                               const RunOptions& options) {
   if (replicates < 1) throw core::InputError("run.replicates = " + std::to_string(replicates) + " must be >= 1");
   if (threads < 0) throw core::InputError("run.threads = " + std::to_string(threads) + " must be >= 0");
   int nt = threads == 0 ? static_cast<int>(std::thread::hardware_concurrency()) : threads;
   nt = std::max(1, std::min(nt, replicates));
+  // Kokkos's host backends are driven from the thread that initialised them: soft replicates run
+  // one after the other on the calling thread, each on every Kokkos thread.
+  if (scene.engine.kind == "soft") nt = 1;
   ReplicateResult out;
   out.runs.resize(static_cast<std::size_t>(replicates));
   std::atomic<int> next{0};
@@ -150,7 +205,8 @@ ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& b
       const int r = next.fetch_add(1);
       if (r >= replicates || failed.load()) return;
       try {
-        out.runs[static_cast<std::size_t>(r)] = run_one(scene, box, scene.run.seed + static_cast<std::uint64_t>(r));
+        out.runs[static_cast<std::size_t>(r)] =
+            run_one(scene, box, scene.run.seed + static_cast<std::uint64_t>(r), r, options);
       } catch (...) {
         std::lock_guard<std::mutex> lock(mu);
         if (!first) first = std::current_exception();
@@ -159,9 +215,13 @@ ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& b
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
-  for (auto& t : pool) t.join();
+  if (scene.engine.kind == "soft") {
+    worker();  // on the calling thread, the one that initialised Kokkos
+  } else {
+    std::vector<std::thread> pool;
+    for (int t = 0; t < nt; ++t) pool.emplace_back(worker);
+    for (auto& t : pool) t.join();
+  }
   if (first) std::rethrow_exception(first);
   auto collect = [&](double Summary::*f) {
     std::vector<double> v;
@@ -175,11 +235,20 @@ ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& b
   out.summary.collisions = collect(&Summary::collisions);
   out.summary.collisions_per_second = collect(&Summary::collisions_per_second);
   out.summary.events_per_collision = collect(&Summary::events_per_collision);
+  for (const auto& r : out.runs) {
+    if (!r.detector || r.detector->verdict == analysis::Verdict::undetermined) continue;
+    ++out.summary.judged;
+    if (r.detector->verdict == analysis::Verdict::unstable) {
+      ++out.summary.unstable;
+      const double on = r.summary.vortex_onset_cpp;
+      if (std::isfinite(on) && !(on >= out.summary.earliest_onset_cpp)) out.summary.earliest_onset_cpp = on;
+    }
+  }
   return out;
 }
 
-ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box) {
-  return run_replicates(scene, box, scene.run.replicates, scene.run.threads);
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, const RunOptions& options) {
+  return run_replicates(scene, box, scene.run.replicates, scene.run.threads, options);
 }
 
 }  // namespace granmix::engine

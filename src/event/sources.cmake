@@ -1,8 +1,8 @@
-# granmix_event: the event-driven hard-sphere engine and the run driver (the shared initial states
-# are in granmix_core)
+# granmix_event: the event-driven hard-sphere engine (the shared initial states are in
+# granmix_core, the run driver in granmix_run)
 # (src/engine/run.cpp lives here for now). Included from src/CMakeLists.txt.
 find_package(Threads REQUIRED)
 add_library(granmix_event STATIC
   ${CMAKE_CURRENT_LIST_DIR}/event_engine.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/../engine/run.cpp)
+)
 target_link_libraries(granmix_event PUBLIC granmix_core granmix_theory Threads::Threads PRIVATE granmix_warnings)

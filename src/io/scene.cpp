@@ -66,6 +66,8 @@ const std::vector<KeyInfo> kKeys = {
     {"analysis", "shells", "integer", "lowest |n|^2 shells recorded, [1, 16]; default 4"},
     {"analysis", "dominance", "float", "detector: factor by which the lowest shell dominates, > 1; default 3"},
     {"analysis", "window_cpp", "float", "detector: growth window at the end of the run, > 0 cpp; default 50"},
+    {"analysis", "low_n2", "integer", "detector: shells with |n|^2 <= low_n2 are the lowest (1: 2pi/L; 4: also 4pi/L), [1, 15]; default 1"},
+    {"analysis", "growth_sigma", "float", "detector: standard errors by which the growth slope must exceed 0, > 0; default 3"},
     {"output", "file", "string", "HDF5 output file (\"\" for none); default \"\""},
     {"output", "snapshots_every_cpp", "float", "particle snapshot interval, >= 0 cpp (0: first and last only); default 0"},
 };
@@ -426,6 +428,8 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
   an.shells = static_cast<int>(r.integer("analysis", "shells", an.shells, 1, 16));
   an.dominance = r.number("analysis", "dominance", an.dominance, 1.0, inf, true, true, "(1, inf)");
   an.window_cpp = r.number("analysis", "window_cpp", an.window_cpp, 0.0, 1e9, true, false, "(0, 1e9]");
+  an.low_n2 = static_cast<int>(r.integer("analysis", "low_n2", an.low_n2, 1, 15));
+  an.growth_sigma = r.number("analysis", "growth_sigma", an.growth_sigma, 0.0, inf, true, true, "(0, inf)");
 
   auto& out = sc.output;
   out.file = r.string("output", "file", out.file);
@@ -488,7 +492,8 @@ std::string scene_to_toml(const core::Scene& sc) {
     << "\nskip_cpp = " << num(r.skip_cpp) << "\nreplicates = " << r.replicates << "\nthreads = " << r.threads << "\n";
   const auto& a = sc.analysis;
   o << "\n[analysis]\nvortex = " << (a.vortex ? "true" : "false") << "\nmodes_every_cpp = " << num(a.modes_every_cpp)
-    << "\nshells = " << a.shells << "\ndominance = " << num(a.dominance) << "\nwindow_cpp = " << num(a.window_cpp) << "\n";
+    << "\nshells = " << a.shells << "\ndominance = " << num(a.dominance) << "\nwindow_cpp = " << num(a.window_cpp)
+    << "\nlow_n2 = " << a.low_n2 << "\ngrowth_sigma = " << num(a.growth_sigma) << "\n";
   o << "\n[output]\nfile = " << str(sc.output.file) << "\nsnapshots_every_cpp = " << num(sc.output.snapshots_every_cpp)
     << "\n";
   return o.str();

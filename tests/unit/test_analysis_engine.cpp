@@ -1,7 +1,7 @@
 // Analysis on engine output (monodisperse phi = 0.2, alpha = 0.8, where the theory is firm:
-// L_vortex = 10.97 sigma). The detector tests run by default (the event engine does them in < 0.5 s; the soft
-// ones skip while make_engine does not offer "soft"); the *_Full test only with GRANMIX_FULL=1 (the
-// convention of the event-engine tests): it needs thousands of cpp.
+// L_vortex = 10.97 sigma). The detector tests run by default for both engines (Kokkos is initialised by
+// the test's main); the *_Full test only with GRANMIX_FULL=1 (the convention of the event-engine tests):
+// it needs thousands of cpp.
 #include <gtest/gtest.h>
 
 #include <cstdio>

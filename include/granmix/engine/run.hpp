@@ -3,17 +3,26 @@
 /// The run driver shared by both engines: sampling of observables into a time series, the
 /// summary figures of one run, and R independent replicates run in parallel on std::threads.
 #include <cstdint>
+#include <functional>
 #include <memory>
+#include <optional>
+#include <string>
 #include <vector>
+
+#include "granmix/analysis/detector.hpp"
+#include "granmix/analysis/spectra.hpp"
+
+#include <limits>
 
 #include "granmix/core/mixture.hpp"
 #include "granmix/core/scene.hpp"
 #include "granmix/engine/engine.hpp"
+#include "granmix/engine/soft.hpp"
 
 namespace granmix::engine {
 
-/// Build the engine the scene asks for ("event"; "soft" is not available yet and throws
-/// core::InputError, as does any other kind). `seed` is the replicate's seed.
+/// Build the engine the scene asks for: "event" or "soft" (Kokkos must then be initialised);
+/// any other kind is a core::InputError. `seed` is the replicate's seed.
 std::unique_ptr<Engine> make_engine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
 
 /// Summary figures of one run (or, in ReplicateSummary, their mean and standard error).
@@ -25,6 +34,8 @@ struct Summary {
   double collisions = 0;                 ///< collisions executed after cooling started
   double collisions_per_second = 0;      ///< collisions / wall time of the cooling part
   double events_per_collision = 0;       ///< all events (stale, cell crossings) per collision
+  double vortex_unstable = 0;            ///< 1 when the vortex detector judged the run unstable, else 0
+  double vortex_onset_cpp = std::numeric_limits<double>::quiet_NaN();  ///< NaN when stable or not judged
 };
 
 /// The time series and summary of one run.
@@ -32,6 +43,27 @@ struct RunResult {
   std::uint64_t seed = 0;
   std::vector<Observables> series;  ///< samples at cpp = 0, sample_every_cpp, ..., run.cpp
   Summary summary;
+  /// Lowest-shell Fourier modes every analysis.modes_every_cpp (when analysis.vortex), and the
+  /// vortex detector's verdict on them.
+  analysis::ModeSeries modes;
+  std::optional<analysis::DetectorResult> detector;
+  /// Particle snapshots (only when RunOptions::keep_snapshots and this is replicate 0): at
+  /// cpp = 0, every output.snapshots_every_cpp, and at the end (first and last when 0).
+  std::vector<core::Snapshot> snapshots;
+  /// Empty, or the core::RunError message of a run that stopped early (the series up to there is kept).
+  std::string error;
+  /// Soft-engine figures (steps, dt, largest overlap, threads, backend); empty for the event engine.
+  SoftStats soft;
+};
+
+/// What the caller wants from a run besides the series.
+struct RunOptions {
+  /// Called from the worker thread after every sample: (replicate, cpp reached, cpp target).
+  std::function<void(int, double, double)> progress;
+  /// Keep particle snapshots of replicate 0 (for the HDF5 output).
+  bool keep_snapshots = false;
+  /// Rethrow a RunError (true) or keep the partial series and record the message (false).
+  bool rethrow = true;
 };
 
 /// Mean and standard error (sample standard deviation / sqrt(R); NaN for R = 1) of a figure.
@@ -43,6 +75,9 @@ struct MeanError {
 struct ReplicateSummary {
   MeanError T1_over_T2, cooling_rate_per_cpp, collision_rate_over_enskog, wall_seconds, collisions,
       collisions_per_second, events_per_collision;
+  int unstable = 0;   ///< replicates the vortex detector judged unstable
+  int judged = 0;     ///< replicates with a verdict (stable or unstable)
+  double earliest_onset_cpp = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct ReplicateResult {
@@ -54,14 +89,18 @@ struct ReplicateResult {
 /// Uses theory's chi_bmcsl at the box's realised density for the Enskog collision rate.
 Summary summarise(const core::Scene& scene, const core::BoxCount& box, const std::vector<Observables>& series);
 
-/// Run one replicate with `seed`: build the engine, sample every run.sample_every_cpp up to run.cpp.
-RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed);
+/// Run one replicate with `seed`: build the engine, sample every run.sample_every_cpp up to run.cpp,
+/// record lowest-shell modes every analysis.modes_every_cpp when analysis.vortex (and judge them).
+RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, int replicate = 0,
+                  const RunOptions& options = {});
 
 /// Run `replicates` independent replicates (seeds run.seed ... run.seed + R - 1) on `threads`
-/// std::threads (0: hardware concurrency; never more threads than replicates). The first
-/// exception of any replicate is rethrown after all threads have stopped.
-ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads);
+/// std::threads (0: hardware concurrency; never more threads than replicates). The soft engine
+/// runs its replicates one after the other (each uses every Kokkos thread). With
+/// options.rethrow the first exception of any replicate is rethrown after all threads have stopped.
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, int replicates, int threads,
+                               const RunOptions& options = {});
 /// Same with scene.run.replicates and scene.run.threads.
-ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box);
+ReplicateResult run_replicates(const core::Scene& scene, const core::BoxCount& box, const RunOptions& options = {});
 
 }  // namespace granmix::engine

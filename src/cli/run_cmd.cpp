@@ -1,0 +1,488 @@
+#include "run_cmd.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <mutex>
+#include <sstream>
+
+#include "common.hpp"
+#include "granmix/analysis/detector.hpp"
+#include "granmix/analysis/modes.hpp"
+#include "granmix/analysis/spectra.hpp"
+#include "granmix/core/error.hpp"
+#include "granmix/engine/run.hpp"
+#include "granmix/engine/soft.hpp"
+#include "granmix/io/h5.hpp"
+#include "granmix/io/json.hpp"
+#include "granmix/io/scene.hpp"
+#include "kernels/runtime.hpp"
+
+namespace granmix::cli {
+
+namespace {
+using core::InputError;
+
+std::string fmt(double v, int prec = 6) {
+  std::ostringstream s;
+  if (!std::isfinite(v)) return std::isnan(v) ? "-" : "inf";
+  s << std::setprecision(prec) << v;
+  return s.str();
+}
+
+/// Kokkos is started only for the soft engine, with the --kokkos-* flags of the command line.
+struct MaybeKokkos {
+  std::unique_ptr<kernels::Runtime> rt;
+  MaybeKokkos(bool need, std::vector<std::string> args) {
+    if (!need) return;
+    std::vector<char*> argv;
+    static char name[] = "granmix";
+    argv.push_back(name);
+    for (auto& a : args) argv.push_back(a.data());
+    int argc = static_cast<int>(argv.size());
+    argv.push_back(nullptr);
+    rt = std::make_unique<kernels::Runtime>(argc, argv.data());
+  }
+};
+
+core::Scene load(const RunArgs& a) {
+  std::vector<std::string> sets = a.sets;
+  if (!a.engine.empty()) sets.push_back("engine.kind=" + a.engine);
+  if (!a.out.empty()) sets.push_back("output.file=\"" + a.out + "\"");
+  if (a.replicates > 0) sets.push_back("run.replicates=" + std::to_string(a.replicates));
+  if (a.threads >= 0) sets.push_back("run.threads=" + std::to_string(a.threads));
+  return io::load_scene(a.scene, sets);
+}
+
+theory::Prediction predict(const core::Mixture& m) {
+  try {
+    return theory::predict(to_theory(m));
+  } catch (const std::invalid_argument& e) {
+    throw InputError(e.what());
+  }
+}
+
+/// Progress on stderr for runs longer than a few seconds: cpp done over all replicates, ETA.
+class Progress {
+ public:
+  Progress(int replicates, double cpp, bool quiet) : total_(replicates * cpp), done_(replicates, 0.0), quiet_(quiet) {}
+  void operator()(int r, double cpp, double) {
+    if (quiet_) return;
+    std::lock_guard<std::mutex> lock(mu_);
+    done_[static_cast<std::size_t>(r)] = cpp;
+    const double t = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+    if (t < 3.0 || t - last_ < 1.0) return;
+    last_ = t;
+    double d = 0;
+    for (double x : done_) d += x;
+    const double eta = d > 0 ? t * (total_ - d) / d : 0.0;
+    std::fprintf(stderr, "\rgranmix: %.0f / %.0f cpp (all replicates), %.0f s elapsed, ETA %.0f s   ", d, total_, t, eta);
+    shown_ = true;
+  }
+  ~Progress() {
+    if (shown_) std::fprintf(stderr, "\n");
+  }
+
+ private:
+  double total_;
+  std::vector<double> done_;
+  bool quiet_;
+  bool shown_ = false;
+  double last_ = 0;
+  std::mutex mu_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+void put_mean(io::JsonObject& j, const std::string& key, const engine::MeanError& m, int R) {
+  j.num(key, m.mean);
+  if (R > 1) j.num(key + "_err", m.stderr_);
+}
+
+void write_series(io::H5Writer& w, const std::string& prefix, const engine::RunResult& r, int s) {
+  const auto& ser = r.series;
+  std::vector<double> t, cpp, tau, T, lnT, Ti, coll, vir, gap, tc, ev;
+  for (const auto& o : ser) {
+    t.push_back(o.time);
+    cpp.push_back(o.cpp);
+    tau.push_back(o.tau);
+    T.push_back(o.T);
+    lnT.push_back(o.lnT_unscaled);
+    for (int a = 0; a < s; ++a) Ti.push_back(a < static_cast<int>(o.T_i.size()) ? o.T_i[a] : 0.0);
+    for (int a = 0; a < s * s; ++a)
+      coll.push_back(a < static_cast<int>(o.collisions.size()) ? static_cast<double>(o.collisions[a]) : 0.0);
+    vir.push_back(o.virial);
+    gap.push_back(o.min_gap);
+    tc.push_back(static_cast<double>(o.tc_elastic));
+    ev.push_back(static_cast<double>(o.events));
+  }
+  w.observable(prefix + "cpp", t, cpp);
+  w.observable(prefix + "tau", t, tau);
+  w.observable(prefix + "temperature", t, T);
+  w.observable(prefix + "ln_temperature_unscaled", t, lnT);
+  w.observable(prefix + "partial_temperature", t, Ti, s);
+  w.observable(prefix + "collisions", t, coll, s * s);
+  w.observable(prefix + "virial", t, vir);
+  w.observable(prefix + "min_gap", t, gap);
+  w.observable(prefix + "tc_elastic", t, tc);
+  w.observable(prefix + "events", t, ev);
+  if (!r.modes.records.empty()) {
+    const auto& recs = r.modes.records;
+    const int sh = static_cast<int>(r.modes.shells.size());
+    std::vector<double> mt, mcpp, mtau, mT, mnorm, ep, epa, ed, shells(r.modes.shells.begin(), r.modes.shells.end());
+    for (const auto& m : recs) {
+      mt.push_back(m.time);
+      mcpp.push_back(m.cpp);
+      mtau.push_back(m.tau);
+      mT.push_back(m.T);
+      mnorm.push_back(m.norm);
+      for (int k = 0; k < sh; ++k) {
+        ep.push_back(m.E_perp[k]);
+        epa.push_back(m.E_par[k]);
+        ed.push_back(m.E_density[k]);
+      }
+    }
+    w.observable(prefix + "modes/cpp", mt, mcpp);
+    w.observable(prefix + "modes/tau", mt, mtau);
+    w.observable(prefix + "modes/temperature", mt, mT);
+    w.observable(prefix + "modes/norm", mt, mnorm);
+    w.observable(prefix + "modes/E_perp", mt, ep, sh);
+    w.observable(prefix + "modes/E_par", mt, epa, sh);
+    w.observable(prefix + "modes/E_density", mt, ed, sh);
+    w.observable(prefix + "modes/shells", std::vector<double>(shells.size(), 0.0), shells);
+  }
+}
+
+}  // namespace
+
+int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
+  core::Scene sc = load(a);
+  const core::BoxCount box = resolve_box(sc);
+  const theory::Prediction th = predict(sc.mixture);
+  const MaybeKokkos kokkos(sc.engine.kind == "soft", std::move(kokkos_args));
+  const int R = sc.run.replicates;
+  Progress progress(R, sc.run.cpp, a.quiet || a.json);
+  engine::RunOptions opt;
+  opt.progress = [&progress](int r, double c, double t) { progress(r, c, t); };
+  opt.keep_snapshots = !sc.output.file.empty();
+  opt.rethrow = false;  // keep what was simulated, write it, then report the stop
+  std::unique_ptr<io::H5Writer> h5;
+  if (!sc.output.file.empty()) h5 = std::make_unique<io::H5Writer>(sc.output.file);  // fail before running
+  const auto t0 = std::chrono::steady_clock::now();
+  const engine::ReplicateResult res = engine::run_replicates(sc, box, opt);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::string error;
+  for (const auto& r : res.runs)
+    if (!r.error.empty() && error.empty()) error = "replicate seed " + std::to_string(r.seed) + ": " + r.error;
+  const auto& S = res.summary;
+  const auto& r0 = res.runs.front();
+  const double cpp_end = r0.series.empty() ? 0.0 : r0.series.back().cpp;
+  const double tau_end = r0.series.empty() ? 0.0 : r0.series.back().tau;
+  const int s = sc.mixture.species();
+  const bool soft = sc.engine.kind == "soft";
+  const engine::SoftStats st = r0.soft;
+
+  if (h5) {
+    h5->scene(io::scene_to_toml(sc));
+    std::vector<std::pair<std::string, double>> tv = {
+        {"T1_over_T2", th.T1_over_T2},       {"zeta0_star", th.zeta0_star},
+        {"eta_star", th.eta_star},           {"kappa_star", th.kappa_star},
+        {"p_over_nT", th.p_over_nT},         {"kc_perp", th.kc_perp},
+        {"L_vortex_over_sigma12", th.L_vortex_over_sigma12}, {"cooling_rate_per_cpp", th.cooling_rate_per_cpp}};
+    h5->attributes("granmix/theory", tv);
+    h5->attributes("granmix/summary",
+                   {{"N", static_cast<double>(box.N)},
+                    {"L_over_sigma12", box.L_over_sigma_ref},
+                    {"phi_realised", box.phi_realised},
+                    {"replicates", static_cast<double>(R)},
+                    {"T1_over_T2", S.T1_over_T2.mean},
+                    {"cooling_rate_per_cpp", S.cooling_rate_per_cpp.mean},
+                    {"collision_rate_over_enskog", S.collision_rate_over_enskog.mean},
+                    {"unstable_replicates", static_cast<double>(S.unstable)},
+                    {"judged_replicates", static_cast<double>(S.judged)},
+                    {"wall_seconds", wall}});
+    h5->string_attributes("granmix/summary", {{"engine", sc.engine.kind}, {"error", error}});
+    write_series(*h5, "", r0, s);
+    for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
+    h5->snapshots(r0.snapshots);
+  }
+
+  if (a.json) {
+    io::JsonObject j;
+    j.str("engine", sc.engine.kind);
+    j.integer("N", box.N);
+    j.num("L_over_sigma12", box.L_over_sigma_ref);
+    j.num("L_over_L_vortex", box.L_over_sigma_ref / th.L_vortex_over_sigma12);
+    j.num("phi_realised", box.phi_realised);
+    j.integer("replicates", R);
+    j.num("cpp", cpp_end);
+    j.num("tau", tau_end);
+    put_mean(j, "collisions", S.collisions, R);
+    j.num("wall_seconds", wall);
+    put_mean(j, "collisions_per_second", S.collisions_per_second, R);
+    put_mean(j, "events_per_collision", S.events_per_collision, R);
+    put_mean(j, "T1_over_T2", S.T1_over_T2, R);
+    put_mean(j, "cooling_rate_per_cpp", S.cooling_rate_per_cpp, R);
+    put_mean(j, "collision_rate_over_enskog", S.collision_rate_over_enskog, R);
+    j.num("theory_T1_over_T2", th.T1_over_T2);
+    j.num("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
+    j.num("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+    j.integer("tc_elastic", r0.series.empty() ? 0 : static_cast<std::int64_t>(r0.series.back().tc_elastic));
+    if (sc.analysis.vortex) {
+      if (R == 1) {
+        if (r0.detector && r0.detector->verdict != analysis::Verdict::undetermined)
+          j.boolean("vortex_unstable", r0.detector->verdict == analysis::Verdict::unstable);
+        else
+          j.null("vortex_unstable");
+      } else {
+        j.boolean("vortex_unstable", S.unstable > 0);  // the paper's rule: any replicate unstable
+      }
+      if (std::isfinite(R == 1 ? r0.summary.vortex_onset_cpp : S.earliest_onset_cpp))
+        j.num("vortex_onset_cpp", R == 1 ? r0.summary.vortex_onset_cpp : S.earliest_onset_cpp);
+      else
+        j.null("vortex_onset_cpp");
+      j.integer("unstable_replicates", S.unstable);
+      if (r0.detector) j.str("vortex_reason", r0.detector->reason);
+      if (r0.detector && r0.detector->cluster_onset_cpp)
+        j.num("cluster_onset_cpp", *r0.detector->cluster_onset_cpp);
+      else
+        j.null("cluster_onset_cpp");
+    }
+    if (soft) {
+      j.integer("steps", static_cast<std::int64_t>(st.steps));
+      j.num("particle_steps_per_second",
+            st.wall_seconds_stepping > 0 ? static_cast<double>(st.steps) * box.N / st.wall_seconds_stepping : 0.0);
+      j.num("max_overlap_over_sigma", st.max_overlap_over_sigma);
+      j.num("dt", st.dt);
+      j.integer("threads", st.threads);
+      j.str("kokkos_backend", st.backend);
+    }
+    if (!sc.output.file.empty()) j.str("output", sc.output.file);
+    if (!error.empty()) j.str("error", error);
+    std::cout << j.str() << "\n";
+  } else {
+    std::cout << "granmix run: " << sc.engine.kind << " engine, N = " << box.N << ", L/sigma12 = " << fmt(box.L_over_sigma_ref)
+              << " (" << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << " L_vortex), phi = "
+              << fmt(box.phi_realised) << ", " << R << " replicate(s), " << fmt(cpp_end) << " cpp, wall " << fmt(wall, 3)
+              << " s\n\n";
+    std::cout << "  " << std::left << std::setw(30) << "quantity" << std::setw(26) << "simulation" << "Enskog theory\n";
+    auto row = [&](const std::string& name, const engine::MeanError& m, double theory) {
+      std::string v = fmt(m.mean);
+      if (R > 1) v += " +- " + fmt(m.stderr_, 2);
+      std::cout << "  " << std::left << std::setw(30) << name << std::setw(26) << v << fmt(theory) << "\n";
+    };
+    if (s >= 2) row("T1/T2 (after skip)", S.T1_over_T2, th.T1_over_T2);
+    row("-dlnT/dC (cooling per cpp)", S.cooling_rate_per_cpp, th.cooling_rate_per_cpp);
+    row("collision rate / Enskog", S.collision_rate_over_enskog, 1.0);
+    std::cout << "  " << std::left << std::setw(30) << "collisions per second" << fmt(S.collisions_per_second.mean, 3) << "\n";
+    if (sc.analysis.vortex) {
+      std::cout << "\n  vortex detector: " << S.unstable << " of " << R << " replicate(s) unstable";
+      if (std::isfinite(S.earliest_onset_cpp)) std::cout << ", earliest onset at " << fmt(S.earliest_onset_cpp) << " cpp";
+      std::cout << " (theory: " << (box.L_over_sigma_ref > th.L_vortex_over_sigma12 ? "unstable" : "stable")
+                << " at L/L_vortex = " << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << ")\n";
+      if (r0.detector) std::cout << "  first replicate: " << r0.detector->reason << "\n";
+    }
+    if (soft)
+      std::cout << "\n  soft engine: " << st.steps << " steps, dt = " << fmt(st.dt) << ", largest overlap "
+                << fmt(st.max_overlap_over_sigma) << " sigma, " << st.threads << " thread(s) on " << st.backend << "\n";
+    if (!sc.output.file.empty()) std::cout << "\n  output: " << sc.output.file << "\n";
+  }
+  if (!error.empty()) {
+    std::cerr << "granmix: run stopped: " << error << (h5 ? " (output written up to there)" : "") << "\n";
+    return 3;
+  }
+  return 0;
+}
+
+int spectrum_cmd(const std::string& file, bool json, int grid) {
+  std::vector<std::size_t> shape;
+  const auto pos = io::h5_read_doubles(file, "/particles/all/position/value", &shape);
+  if (shape.size() != 3 || shape[2] != 3) throw InputError(file + ": /particles/all/position/value is not [S][N][3]");
+  const auto vel = io::h5_read_doubles(file, "/particles/all/velocity/value");
+  const auto mass = io::h5_read_doubles(file, "/particles/all/mass");
+  const auto species_d = io::h5_read_doubles(file, "/particles/all/species");
+  const auto edges = io::h5_read_doubles(file, "/particles/all/box/edges");
+  const auto cpps = io::h5_read_doubles(file, "/particles/all/position/cpp");
+  const std::size_t S = shape[0], N = shape[1];
+  core::Snapshot snap;
+  snap.L = edges.at(0);
+  snap.cpp = cpps.back();
+  const std::size_t off = (S - 1) * N * 3;
+  int ns = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    snap.x.push_back(pos[off + 3 * i]);
+    snap.y.push_back(pos[off + 3 * i + 1]);
+    snap.z.push_back(pos[off + 3 * i + 2]);
+    snap.vx.push_back(vel[off + 3 * i]);
+    snap.vy.push_back(vel[off + 3 * i + 1]);
+    snap.vz.push_back(vel[off + 3 * i + 2]);
+    const int sp = static_cast<int>(species_d[i]);
+    snap.species.push_back(sp);
+    ns = std::max(ns, sp + 1);
+  }
+  snap.mass.assign(static_cast<std::size_t>(ns), 0.0);
+  for (std::size_t i = 0; i < N; ++i) snap.mass[static_cast<std::size_t>(snap.species[i])] = mass[i];
+  const auto view = analysis::ParticlesView::of(snap);
+  const analysis::ShellSpectrum ex = analysis::exact_shell_spectrum(view, 8);
+  std::optional<analysis::ShellSpectrum> gs;
+  if (grid > 0) gs = analysis::GridSpectrum(grid).compute(view);
+
+  // The detector's verdict from the recorded lowest-shell modes and the stored scene.
+  std::optional<analysis::DetectorResult> verdict;
+  try {
+    const core::Scene sc = io::parse_scene(io::h5_read_string(file, "/granmix/scene"), file + ":/granmix/scene");
+    std::vector<std::size_t> ms;
+    const auto E = io::h5_read_doubles(file, "/observables/modes/E_perp/value", &ms);
+    const auto Ed = io::h5_read_doubles(file, "/observables/modes/E_density/value");
+    const auto Ep = io::h5_read_doubles(file, "/observables/modes/E_par/value");
+    const auto mc = io::h5_read_doubles(file, "/observables/modes/cpp/value");
+    const auto shells = io::h5_read_doubles(file, "/observables/modes/shells/value");
+    analysis::ModeSeries series;
+    series.L = snap.L;
+    series.N = static_cast<std::int64_t>(N);
+    for (double v : shells) series.shells.push_back(static_cast<int>(v));
+    const std::size_t sh = series.shells.size();
+    for (std::size_t t = 0; t < mc.size(); ++t) {
+      analysis::ModeRecord rec;
+      rec.cpp = mc[t];
+      rec.E_perp.assign(E.begin() + t * sh, E.begin() + (t + 1) * sh);
+      rec.E_par.assign(Ep.begin() + t * sh, Ep.begin() + (t + 1) * sh);
+      rec.E_density.assign(Ed.begin() + t * sh, Ed.begin() + (t + 1) * sh);
+      series.records.push_back(rec);
+    }
+    verdict = analysis::detect_vortex(series, analysis::DetectorSettings::from_scene(sc));
+  } catch (const InputError&) {
+    // no recorded modes (analysis.vortex = false): spectra only
+  }
+
+  if (json) {
+    io::JsonObject j;
+    j.str("file", file);
+    j.num("cpp", snap.cpp);
+    j.integer("N", static_cast<std::int64_t>(N));
+    std::vector<double> n2(ex.n2.begin(), ex.n2.end());
+    j.array("shell_n2", n2);
+    j.array("k", ex.k);
+    j.array("E_perp", ex.E_perp);
+    j.array("E_par", ex.E_par);
+    j.array("E_density", ex.E_density);
+    if (gs) {
+      std::vector<double> g2(gs->n2.begin(), gs->n2.end());
+      j.integer("grid", grid);
+      j.array("grid_shell_n2", g2);
+      j.array("grid_E_perp", gs->E_perp);
+      j.array("grid_E_density", gs->E_density);
+    }
+    if (verdict) {
+      if (verdict->verdict == analysis::Verdict::undetermined)
+        j.null("vortex_unstable");
+      else
+        j.boolean("vortex_unstable", verdict->verdict == analysis::Verdict::unstable);
+      if (verdict->vortex_onset_cpp)
+        j.num("vortex_onset_cpp", *verdict->vortex_onset_cpp);
+      else
+        j.null("vortex_onset_cpp");
+      j.str("vortex_reason", verdict->reason);
+    }
+    std::cout << j.str() << "\n";
+    return 0;
+  }
+  std::cout << "granmix spectrum: " << file << ", N = " << N << ", last snapshot at " << fmt(snap.cpp) << " cpp\n";
+  std::cout << "shell spectra (exact sums; an uncorrelated gas gives 1):\n";
+  std::cout << "  " << std::left << std::setw(8) << "|n|^2" << std::setw(14) << "k sigma" << std::setw(14) << "E_perp"
+            << std::setw(14) << "E_par" << "E_density\n";
+  for (std::size_t k = 0; k < ex.n2.size(); ++k)
+    std::cout << "  " << std::left << std::setw(8) << ex.n2[k] << std::setw(14) << fmt(ex.k[k]) << std::setw(14)
+              << fmt(ex.E_perp[k]) << std::setw(14) << fmt(ex.E_par[k]) << fmt(ex.E_density[k]) << "\n";
+  if (gs) {
+    std::cout << "whole spectrum (CIC " << grid << "^3, FFTW, window deconvolved):\n";
+    for (std::size_t k = 0; k < gs->n2.size(); ++k)
+      std::cout << "  " << std::left << std::setw(8) << gs->n2[k] << std::setw(14) << fmt(gs->k[k]) << std::setw(14)
+                << fmt(gs->E_perp[k]) << std::setw(14) << fmt(gs->E_par[k]) << fmt(gs->E_density[k]) << "\n";
+  }
+  if (verdict) std::cout << "vortex detector: " << verdict->reason << "\n";
+  return 0;
+}
+
+int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
+  core::Scene sc = load(a);
+  const core::BoxCount box = resolve_box(sc);
+  const theory::Prediction th = predict(sc.mixture);
+  if (th.elastic) throw InputError("granmix modes needs a cooling mixture (some alpha < 1)");
+  if (box.L_over_sigma_ref >= th.L_vortex_over_sigma12)
+    throw InputError("granmix modes needs a stable box: L/sigma12 = " + fmt(box.L_over_sigma_ref) +
+                     " is at or above the theory's L_vortex/sigma12 = " + fmt(th.L_vortex_over_sigma12) +
+                     " (set box.L_over_L_vortex to 0.5-0.8)");
+  sc.analysis.vortex = true;  // the mode records are what this command fits
+  const MaybeKokkos kokkos(sc.engine.kind == "soft", std::move(kokkos_args));
+  Progress progress(sc.run.replicates, sc.run.cpp, a.quiet || a.json);
+  engine::RunOptions opt;
+  opt.progress = [&progress](int r, double c, double t) { progress(r, c, t); };
+  const engine::ReplicateResult res = engine::run_replicates(sc, box, opt);
+  std::vector<analysis::ModeSeries> runs;
+  for (const auto& r : res.runs) runs.push_back(r.modes);
+  analysis::RelaxationSettings rs;
+  rs.skip_cpp = sc.run.skip_cpp;
+  const auto units = analysis::ReducedUnits::from_theory(to_theory(sc.mixture), th);
+  const analysis::RelaxationFit fit = analysis::fit_relaxation(runs, units, rs);
+  const auto& S = res.summary;
+  if (a.json) {
+    io::JsonObject j;
+    j.str("engine", sc.engine.kind);
+    j.integer("N", box.N);
+    j.num("L_over_sigma12", box.L_over_sigma_ref);
+    j.integer("replicates", sc.run.replicates);
+    j.boolean("valid", fit.valid);
+    j.str("note", fit.note);
+    j.num("zeta0_star", fit.zeta0_star);
+    j.num("zeta0_star_err", fit.zeta0_error);
+    j.num("eta_star", fit.eta_star);
+    j.num("eta_star_err", fit.eta_error);
+    j.num("kc_perp", fit.kc);
+    j.num("kc_perp_err", fit.kc_error);
+    j.num("L_vortex_over_sigma12", fit.L_vortex_over_sigma12);
+    j.num("L_vortex_over_sigma12_err", fit.L_vortex_error);
+    j.num("theory_zeta0_star", th.zeta0_star);
+    j.num("theory_eta_star", th.eta_star);
+    j.num("theory_kc_perp", th.kc_perp);
+    j.num("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+    j.num("cooling_rate_per_cpp", S.cooling_rate_per_cpp.mean);
+    j.num("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
+    std::vector<double> n2, rate, err;
+    for (const auto& sr : fit.shells) {
+      n2.push_back(sr.n2);
+      rate.push_back(sr.rate);
+      err.push_back(sr.rate_error);
+    }
+    j.array("shell_n2", n2);
+    j.array("s_perp", rate);
+    j.array("s_perp_err", err);
+    std::cout << j.str() << "\n";
+    return 0;
+  }
+  std::cout << "granmix modes: transverse-mode relaxation, " << sc.engine.kind << " engine, N = " << box.N
+            << ", L/sigma12 = " << fmt(box.L_over_sigma_ref) << ", " << sc.run.replicates << " replicate(s) of "
+            << fmt(sc.run.cpp) << " cpp\n";
+  std::cout << "  " << std::left << std::setw(10) << "|n|^2" << std::setw(12) << "k_reduced" << std::setw(24)
+            << "s_perp measured" << "theory zeta0* - eta* k^2/2\n";
+  for (const auto& sr : fit.shells)
+    std::cout << "  " << std::left << std::setw(10) << sr.n2 << std::setw(12) << fmt(sr.k_reduced, 4) << std::setw(24)
+              << (fmt(sr.rate, 4) + " +- " + fmt(sr.rate_error, 2) + (sr.used ? "" : " (not fitted)"))
+              << fmt(th.s_perp(sr.k_reduced), 4) << "\n";
+  auto row = [](const std::string& n, double v, double e, double t) {
+    std::cout << "  " << std::left << std::setw(22) << n << std::setw(24) << (fmt(v, 5) + " +- " + fmt(e, 2)) << fmt(t, 5)
+              << "\n";
+  };
+  std::cout << "\n  " << std::left << std::setw(22) << "quantity" << std::setw(24) << "measured" << "Enskog theory\n";
+  row("zeta0*", fit.zeta0_star, fit.zeta0_error, th.zeta0_star);
+  row("eta*", fit.eta_star, fit.eta_error, th.eta_star);
+  row("k_perp^c", fit.kc, fit.kc_error, th.kc_perp);
+  row("L_vortex/sigma12", fit.L_vortex_over_sigma12, fit.L_vortex_error, th.L_vortex_over_sigma12);
+  row("-dlnT/dC (direct)", S.cooling_rate_per_cpp.mean, S.cooling_rate_per_cpp.stderr_, th.cooling_rate_per_cpp);
+  if (!fit.valid) std::cout << "  fit not valid: " << fit.note << "\n";
+  return 0;
+}
+
+}  // namespace granmix::cli

@@ -1,0 +1,26 @@
+#pragma once
+// The simulation commands of the CLI: run, spectrum, modes.
+#include <string>
+#include <vector>
+
+namespace granmix::cli {
+
+struct RunArgs {
+  std::string scene;
+  std::vector<std::string> sets;
+  std::string engine;  ///< overrides engine.kind when set
+  std::string out;     ///< overrides output.file when set
+  bool json = false;
+  int replicates = 0;  ///< overrides run.replicates when > 0
+  int threads = -1;    ///< overrides run.threads when >= 0
+  bool quiet = false;  ///< no progress line
+};
+
+/// `granmix run`: simulate the scene (replicates), print the comparison with theory, write HDF5.
+int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args);
+/// `granmix spectrum FILE.h5`: shell spectra of the last snapshot and the detector's verdict.
+int spectrum_cmd(const std::string& file, bool json, int grid);
+/// `granmix modes SCENE`: transverse-mode relaxation rates -> measured zeta0*, eta*, k_c, L_vortex.
+int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args);
+
+}  // namespace granmix::cli
