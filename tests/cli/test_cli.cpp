@@ -136,7 +136,7 @@ TEST(Cli, TheoryElasticIsInfinite) {
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("\"L_vortex_over_sigma12\": null"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"L_vortex_infinite\": true"), std::string::npos) << r.out;
-  EXPECT_EQ(r.out.find("nan"), std::string::npos);
+  EXPECT_EQ(r.out.find("nan"), std::string::npos);  // never a NaN
 }
 
 TEST(Cli, TheoryBadInput) {
@@ -159,4 +159,96 @@ TEST(Cli, TheorySweepCsv) {
   EXPECT_EQ(lines, 11);  // header + 10 rows
   EXPECT_EQ(r.out.rfind("mass-ratio,chi11,", 0), 0u);
   EXPECT_NE(r.out.find("\n4,"), std::string::npos);
+}
+
+// ------------------------------------------------------------------------------- run / spectrum / modes
+namespace {
+const char* kRunScene = R"(
+[mixture]
+x1 = 0.1
+mass_ratio = 4.0
+phi = 0.2
+alpha = 0.8
+[box]
+L_over_L_vortex = 0.8
+[run]
+cpp = 40
+seed = 3
+skip_cpp = 10
+)";
+
+bool has_key(const std::string& json, const std::string& key) {
+  return json.find("\"" + key + "\": ") != std::string::npos;
+}
+}  // namespace
+
+TEST(CliRun, EventJsonHasTheDocumentedKeys) {
+  const auto r = run("run " + write_scene("run1", kRunScene) + " --json");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* k : {"engine", "N", "L_over_sigma12", "cpp", "tau", "collisions", "wall_seconds",
+                        "collisions_per_second", "T1_over_T2", "cooling_rate_per_cpp", "collision_rate_over_enskog",
+                        "vortex_unstable", "vortex_onset_cpp"})
+    EXPECT_TRUE(has_key(r.out, k)) << k << "\n" << r.out;
+  EXPECT_NE(r.out.find("\"engine\": \"event\""), std::string::npos);
+  EXPECT_NE(r.out.find("\"cpp\": 40"), std::string::npos) << r.out;
+  EXPECT_FALSE(has_key(r.out, "T1_over_T2_err"));  // one replicate: no standard error
+}
+
+TEST(CliRun, ReplicatesReportStandardErrors) {
+  const auto r = run("run " + write_scene("run2", kRunScene) + " --json --replicates 3 --threads 2");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* k : {"T1_over_T2_err", "cooling_rate_per_cpp_err", "collision_rate_over_enskog_err"})
+    EXPECT_TRUE(has_key(r.out, k)) << k;
+  EXPECT_NE(r.out.find("\"replicates\": 3"), std::string::npos);
+}
+
+TEST(CliRun, VortexOffRemovesTheDetector) {
+  const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_FALSE(has_key(r.out, "vortex_unstable"));
+}
+
+TEST(CliRun, HdfOutputReadsBackAndSpectrumJudgesIt) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_run.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("run4", kRunScene) + " --out " + h5 + " --quiet --set analysis.window_cpp=20");
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto s = run("spectrum " + h5 + " --json --grid 16");
+  ASSERT_EQ(s.status, 0) << s.out;
+  for (const char* k : {"E_perp", "E_density", "grid_E_perp", "vortex_unstable", "vortex_onset_cpp"})
+    EXPECT_TRUE(has_key(s.out, k)) << k << "\n" << s.out;
+  EXPECT_NE(s.out.find("\"vortex_unstable\": false"), std::string::npos) << s.out;  // 0.8 L_vortex: stable
+  // The stored scene re-runs: `scene check` accepts the TOML written into the file.
+  const auto t = run("spectrum " + h5);
+  EXPECT_EQ(t.status, 0);
+  EXPECT_NE(t.out.find("vortex detector: stable"), std::string::npos) << t.out;
+}
+
+TEST(CliRun, UnwritableOutputIsAnInputError) {
+  const auto r = run("run " + write_scene("run5", kRunScene) + " --out /nonexistent-dir/x.h5");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("output.file"), std::string::npos) << r.out;
+}
+
+TEST(CliRun, SoftEngineJson) {
+  const auto r = run("run " + write_scene("run6", kRunScene) +
+                     " --engine soft --set run.cpp=5 --set run.skip_cpp=1 --json --kokkos-threads=1");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* k : {"particle_steps_per_second", "steps", "max_overlap_over_sigma", "threads", "kokkos_backend",
+                        "cooling_rate_per_cpp"})
+    EXPECT_TRUE(has_key(r.out, k)) << k << "\n" << r.out;
+}
+
+TEST(CliModes, RefusesAnUnstableBox) {
+  const auto r = run("modes " + write_scene("modes1", kRunScene) + " --set box.L_over_L_vortex=1.2");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("needs a stable box"), std::string::npos) << r.out;
+}
+
+TEST(CliModes, PrintsMeasuredBesideTheory) {
+  const auto r = run("modes " + write_scene("modes2", kRunScene) + " --json --set run.cpp=60 --quiet");
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* k : {"zeta0_star", "zeta0_star_err", "eta_star", "eta_star_err", "kc_perp", "kc_perp_err",
+                        "L_vortex_over_sigma12", "L_vortex_over_sigma12_err", "theory_eta_star"})
+    EXPECT_TRUE(has_key(r.out, k)) << k << "\n" << r.out;
 }
