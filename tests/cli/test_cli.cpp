@@ -107,6 +107,32 @@ TEST(Cli, SceneErrorsExit2WithMessage) {
     EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.sets << "\n" << r.out;
     EXPECT_EQ(r.out.find("terminate"), std::string::npos);  // never a crash
   }
+  // General-form errors (fractions, diameters, masses) and an unknown section, from files.
+  const std::string general = "[mixture]\nmasses = [1.0, 2.0]\ndiameters = [1.0, 1.0]\nfractions = [0.5, 0.6]\n"
+                              "alpha = 0.9\nphi = 0.1\n[box]\nN = 100\n";
+  auto sub = [](std::string t, const std::string& from, const std::string& to) {
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  const std::string ok_fractions = sub(general, "[0.5, 0.6]", "[0.5, 0.5]");
+  struct FileCase {
+    std::string text, expect;
+  } files[] = {
+      {general, "mixture.fractions sum to 1.1"},
+      {sub(ok_fractions, "diameters = [1.0, 1.0]", "diameters = [1.0, 0.0]"),
+       "mixture.diameters[1] = 0 is outside the allowed range (0, inf)"},
+      {sub(ok_fractions, "masses = [1.0, 2.0]", "masses = [-1.0, 2.0]"),
+       "mixture.masses[0] = -1 is outside the allowed range (0, inf)"},
+      {std::string(kScene) + "[enigne]\nkind = \"soft\"\n", "unknown section [enigne] (did you mean [engine]?)"},
+      {std::string(kScene) + "[run]\nseed = -4\n", "run.seed = -4 is outside the allowed range"},
+      {std::string(kScene) + "[engine]\nsteps_per_contact = 4\n", "engine.steps_per_contact = 4 is outside the allowed range [10, 100000]"},
+  };
+  int k = 0;
+  for (const auto& c : files) {
+    const auto r = run("scene check " + write_scene("errfile" + std::to_string(k++), c.text));
+    EXPECT_EQ(r.status, 2) << c.expect << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.expect << "\n" << r.out;
+  }
   const auto r = run("scene check /nonexistent/scene.toml");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("cannot be read"), std::string::npos);
