@@ -48,3 +48,7 @@ foreach(t ${_bms})
     endif()
   endif()
 endforeach()
+
+# LAMMPS comparison helper (benchmarks/lammps_compare.sh): granmix's initial state as a LAMMPS data file.
+add_executable(write_lammps_data ${PROJECT_SOURCE_DIR}/benchmarks/write_lammps_data.cpp)
+target_link_libraries(write_lammps_data PRIVATE granmix_core granmix_warnings)

@@ -45,8 +45,14 @@ function(granmix_add_kernel_test name source)
     target_link_libraries(${exe} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
     target_compile_definitions(${exe} PRIVATE GRANMIX_TEST_BACKEND_${backend}=1)
+    # OpenMP tests use both cores: PROCESSORS 2 keeps ctest -j2 from running another test beside
+    # them (two spinning thread teams on two cores slow each other down by an order of magnitude).
+    set(procs 1)
+    if(backend STREQUAL "OPENMP")
+      set(procs 2)
+    endif()
     gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900)
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 PROCESSORS ${procs})
   endforeach()
 endfunction()
 
@@ -59,7 +65,7 @@ function(granmix_add_kokkos_test name source)
   target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900)
+                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 PROCESSORS 2)
 endfunction()
 
 add_subdirectory(unit)
