@@ -15,10 +15,15 @@
 #include "granmix/physics/hard_sphere.hpp"
 #include "granmix/theory/enskog.hpp"
 
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace granmix::engine {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+constexpr double kResortCpp = 10.0;  ///< re-sort the particles into cell order every 10 cpp (fast path)
 using physics::kNever;
 
 /// Kinematic state of one particle: position at its local time t, velocity, species and its
@@ -132,9 +137,13 @@ class EventEngine::Impl {
     nuH_coef_ = 16.0 * std::sqrt(kPi) / 5.0 * n * sref * sref / std::sqrt(mixture.mbar());
 
     if (!reference_) choose_cells(realised, n);
-    if (!reference_) build_cells();
+    if (!reference_) {
+      build_cells();
+      resort_every_ = static_cast<std::uint64_t>(kResortCpp * 0.5 * N_) + 1;  // collisions
+      next_resort_ = resort_every_;
+    }
 
-    KE_ = exact_kinetic_energy();
+    KE_ = peculiar_kinetic_energy(nullptr);
     KE_target_ = KE_;
     update_temperature();
     pair_coll_.assign(static_cast<std::size_t>(s_ * s_), 0);
@@ -227,7 +236,7 @@ class EventEngine::Impl {
 
   void build_cells() {
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
-    next_.assign(N_, -1);
+    next_.assign(static_cast<std::size_t>(N_) + 1, -1);  // next_[0] = -1 forever (the link of 'no particle')
     lc_.assign(static_cast<std::size_t>(3) * N_, 0);
     for (std::int32_t i = 0; i < N_; ++i) {
       const double p[3] = {p_[i].x, p_[i].y, p_[i].z};
@@ -245,14 +254,14 @@ class EventEngine::Impl {
   }
   void list_insert(std::int32_t i) {
     const int c = cell_of(i);
-    next_[i] = head_[c];
+    next_[i + 1] = head_[c];
     head_[c] = i;
   }
   /// Singly linked: cells hold ~1 particle, so the scan is short.
   void list_remove(std::int32_t i) {
     std::int32_t* link = &head_[cell_of(i)];
-    while (*link != i) link = &next_[*link];
-    *link = next_[i];
+    while (*link != i) link = &next_[*link + 1];
+    *link = next_[i + 1];
   }
 
   /// Permute the particles into the cell order of a grid of width >= sigma_max (the same in both
@@ -287,14 +296,116 @@ class EventEngine::Impl {
   /// Absolute collision time of i with j's image shifted by (kx, ky, kz) L, from the pair state
   /// at t_ref = max(t_i, t_j) only (bitwise reproducible whoever asks and whenever).
   double pair_time(std::int32_t i, std::int32_t j, int kx, int ky, int kz) const {
-    const double tr = std::max(p_[i].t, p_[j].t);
-    const double di = tr - p_[i].t, dj = tr - p_[j].t;
-    const double rx = ((p_[i].x + p_[i].vx * di) - (p_[j].x + p_[j].vx * dj)) - static_cast<double>(kx) * L_;
-    const double ry = ((p_[i].y + p_[i].vy * di) - (p_[j].y + p_[j].vy * dj)) - static_cast<double>(ky) * L_;
-    const double rz = ((p_[i].z + p_[i].vz * di) - (p_[j].z + p_[j].vz * dj)) - static_cast<double>(kz) * L_;
-    const double dt = physics::collision_delay(rx, ry, rz, p_[i].vx - p_[j].vx, p_[i].vy - p_[j].vy, p_[i].vz - p_[j].vz,
-                                               sig_[p_[i].sp * s_ + p_[j].sp]);
-    return dt >= kNever ? kNever : tr + dt;
+    return pair_time_of(p_[i], p_[j], static_cast<double>(kx) * L_, static_cast<double>(ky) * L_,
+                        static_cast<double>(kz) * L_, sig_[p_[i].sp * s_ + p_[j].sp]);
+  }
+  /// The arithmetic of pair_time() (shared by the reference mode and the fast candidate loop, so
+  /// both give bitwise the same time); kxL = kx L etc.
+  static double pair_time_of(const Particle& a, const Particle& b, double kxL, double kyL, double kzL, double sigma) {
+    const double tr = std::max(a.t, b.t);
+    const double di = tr - a.t, dj = tr - b.t;
+    const double rx = ((a.x + a.vx * di) - (b.x + b.vx * dj)) - kxL;
+    const double ry = ((a.y + a.vy * di) - (b.y + b.vy * dj)) - kyL;
+    const double rz = ((a.z + a.vz * di) - (b.z + b.vz * dj)) - kzL;
+    const double dt = delay_no_branch(rx, ry, rz, a.vx - b.vx, a.vy - b.vy, a.vz - b.vz, sigma);
+    return std::min(tr + dt, kNever);  // tr + kNever == kNever exactly (0 <= tr << ulp(kNever))
+  }
+  /// physics::collision_delay() (bitwise the same value) without data-dependent branches: with
+  /// SSE2 the case selection is done with masks (compilers turn the portable selects of
+  /// physics::collision_delay_branchless() back into branches around the sqrt and division).
+  static double delay_no_branch(double rx, double ry, double rz, double vx, double vy, double vz, double sigma) {
+#if defined(__SSE2__)
+    const double b = rx * vx + ry * vy + rz * vz;
+    const double c = rx * rx + ry * ry + rz * rz - sigma * sigma;
+    const double a = vx * vx + vy * vy + vz * vz;
+    const double disc = b * b - a * c;
+    const __m128d zero = _mm_setzero_pd(), B = _mm_set_sd(b), C = _mm_set_sd(c), D = _mm_set_sd(disc);
+    const __m128d root = _mm_sqrt_sd(zero, _mm_max_sd(D, zero));          // sqrt(max(disc, 0)), exact IEEE sqrt
+    const __m128d hit = _mm_div_sd(C, _mm_add_sd(_mm_sub_sd(zero, B), root));  // c / (-b + root)
+    const __m128d overlapping = _mm_cmple_sd(C, zero);
+    const __m128d valid = _mm_and_pd(_mm_cmplt_sd(B, zero), _mm_or_pd(overlapping, _mm_cmpgt_sd(D, zero)));
+    const __m128d dt = _mm_andnot_pd(overlapping, hit);                    // 0 when overlapping
+    const __m128d never = _mm_set_sd(kNever);
+    return _mm_cvtsd_f64(_mm_or_pd(_mm_and_pd(valid, dt), _mm_andnot_pd(valid, never)));
+#else
+    return physics::collision_delay_branchless(rx, ry, rz, vx, vy, vz, sigma);
+#endif
+  }
+
+  /// Appends to the candidate buffer every particle j != i in the cells at offsets [lo_d, hi_d]
+  /// per dimension around i's cell, with the periodic wrap of its cell packed into 6 bits
+  /// ((wx+1) | (wy+1) << 2 | (wz+1) << 4). Gathering first and evaluating afterwards turns the
+  /// pointer chase through the cell lists into independent loads of the particles.
+  void gather(std::int32_t i, const int lo[3], const int hi[3]) {
+    const int ci[3] = {lc_[3 * i], lc_[3 * i + 1], lc_[3 * i + 2]};
+    std::size_t n = ncand_, cap = cand_j_.size();
+    std::int32_t* cj = cand_j_.data();
+    std::uint8_t* cw = cand_w_.data();
+    for (int dz = lo[2]; dz <= hi[2]; ++dz) {
+      int cz = ci[2] + dz, wz = 1;
+      if (cz < 0) { cz += M_; wz = 0; } else if (cz >= M_) { cz -= M_; wz = 2; }
+      for (int dy = lo[1]; dy <= hi[1]; ++dy) {
+        int cy = ci[1] + dy, wy = 1;
+        if (cy < 0) { cy += M_; wy = 0; } else if (cy >= M_) { cy -= M_; wy = 2; }
+        const int row = (cz * M_ + cy) * M_;
+        const std::uint8_t wyz = static_cast<std::uint8_t>((wy << 2) | (wz << 4));
+        for (int dx = lo[0]; dx <= hi[0]; ++dx) {
+          int cx = ci[0] + dx, wx = 1;
+          if (cx < 0) { cx += M_; wx = 0; } else if (cx >= M_) { cx -= M_; wx = 2; }
+          const std::uint8_t code = static_cast<std::uint8_t>(wyz | wx);
+          // cells hold ~0.5-1 particles: the first two list entries are read without branches
+          // (next_[-1 + 1] = -1 makes the second read valid for an empty cell)
+          if (n + 2 > cap) { cap = grow_candidates(n + 2); cj = cand_j_.data(); cw = cand_w_.data(); }
+          const std::int32_t h0 = head_[row + cx];
+          const std::int32_t h1 = next_[h0 + 1];
+          __builtin_prefetch(&p_[h0 < 0 ? i : h0]);  // the evaluation loads them: start the misses now
+          __builtin_prefetch(&p_[h1 < 0 ? i : h1]);
+          cj[n] = h0; cw[n] = code;
+          n += static_cast<std::size_t>((h0 >= 0) & (h0 != i));
+          cj[n] = h1; cw[n] = code;
+          n += static_cast<std::size_t>((h1 >= 0) & (h1 != i));
+          if (h1 >= 0) {
+            for (std::int32_t j = next_[h1 + 1]; j >= 0; j = next_[j + 1]) {
+              if (n + 1 > cap) { cap = grow_candidates(n + 1); cj = cand_j_.data(); cw = cand_w_.data(); }
+              cj[n] = j; cw[n] = code;
+              n += static_cast<std::size_t>(j != i);
+            }
+          }
+        }
+      }
+    }
+    ncand_ = n;
+  }
+
+  std::size_t grow_candidates(std::size_t need) {
+    const std::size_t c = std::max(need, 2 * cand_j_.size() + 64);
+    cand_j_.resize(c);
+    cand_w_.resize(c);
+    return c;
+  }
+
+  /// Earliest collision of i among the gathered candidates, improving on (best, bp); clears the buffer.
+  void best_of_candidates(std::int32_t i, double& best, std::int32_t& bp) {
+    const Particle a = p_[i];
+    const double* sg = &sig_[static_cast<std::size_t>(a.sp) * s_];
+    double b_t = best;
+    std::int32_t b_j = bp;
+    for (std::size_t k = 0; k < ncand_; ++k) {
+      const std::int32_t j = cand_j_[k];
+      const int w = cand_w_[k];
+      const Particle& b = p_[j];
+      const int kx = a.img[0] + (w & 3) - 1 - b.img[0];
+      const int ky = a.img[1] + ((w >> 2) & 3) - 1 - b.img[1];
+      const int kz = a.img[2] + (w >> 4) - 1 - b.img[2];
+      const double t = pair_time_of(a, b, static_cast<double>(kx) * L_, static_cast<double>(ky) * L_,
+                                    static_cast<double>(kz) * L_, sg[b.sp]);
+      const bool better = t < b_t;
+      b_t = better ? t : b_t;
+      b_j = better ? j : b_j;
+    }
+    ncand_ = 0;
+    best = b_t;
+    bp = b_j;
   }
 
   /// Image offsets of the neighbour cell at list coordinate lc_i + d relative to particle j.
@@ -318,7 +429,7 @@ class EventEngine::Impl {
         for (int dx = lo[0]; dx <= hi[0]; ++dx) {
           int cx = ci[0] + dx, wx = 0;
           if (cx < 0) { cx += M_; wx = -1; } else if (cx >= M_) { cx -= M_; wx = 1; }
-          for (std::int32_t j = head_[row + cx]; j >= 0; j = next_[j]) {
+          for (std::int32_t j = head_[row + cx]; j >= 0; j = next_[j + 1]) {
             if (j == i) continue;
             f(j, p_[i].img[0] + wx - p_[j].img[0], p_[i].img[1] + wy - p_[j].img[1],
               p_[i].img[2] + wz - p_[j].img[2]);
@@ -350,10 +461,8 @@ class EventEngine::Impl {
     } else {
       const int r = range_a_[p_[i].sp];
       const int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
-      for_cells(i, lo, hi, [&](std::int32_t j, int kx, int ky, int kz) {
-        const double t = pair_time(i, j, kx, ky, kz);
-        if (t < best) { best = t; bp = j; }
-      });
+      gather(i, lo, hi);
+      best_of_candidates(i, best, bp);
     }
     set_collision(i, best, bp);
   }
@@ -453,16 +562,21 @@ class EventEngine::Impl {
       if (partner_count_[i] != p_[j].counter) {  // stale: the partner has collided since
         predict_collision(i);
         heap_update(i, event_key(i));
-        return;
+      } else {
+        execute_collision(i, j);
       }
-      execute_collision(i, j);
-      return;
-    }
-    if (reference_) {  // nothing left for i (cannot happen with >= 2 moving particles)
+    } else if (reference_) {  // nothing left for i (cannot happen with >= 2 moving particles)
       heap_update(i, kNever);
-      return;
+    } else {
+      cell_crossing(i);
     }
-    cell_crossing(i);
+    // the next event's particle: start its (random, usually missing) loads now
+    const std::int32_t k = heap_[0].id;
+    __builtin_prefetch(&p_[k]);
+    __builtin_prefetch(&partner_[k]);
+    __builtin_prefetch(&coll_time_[k]);
+    __builtin_prefetch(&partner_count_[k]);
+    __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
   }
 
   void cell_crossing(std::int32_t i) {
@@ -482,16 +596,13 @@ class EventEngine::Impl {
     // new neighbours: the face layer at distance r for each distinct pair range r of i's species
     double best = coll_time_[i];
     std::int32_t bp = partner_[i];
-    bool changed = false;
     for (int r : layers_[p_[i].sp]) {
       int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
       lo[dim] = hi[dim] = dir * r;
-      for_cells(i, lo, hi, [&](std::int32_t j, int kx, int ky, int kz) {
-        const double t = pair_time(i, j, kx, ky, kz);
-        if (t < best) { best = t; bp = j; changed = true; }
-      });
+      gather(i, lo, hi);
     }
-    if (changed) set_collision(i, best, bp);
+    best_of_candidates(i, best, bp);
+    if (best < coll_time_[i]) set_collision(i, best, bp);
     heap_update(i, event_key(i));
   }
 
@@ -540,6 +651,84 @@ class EventEngine::Impl {
     tc_abs_ = (tc_ > 0.0 && sqrtT_ > 0.0) ? tc_ / (rate1_ * sqrtT_) : 0.0;
   }
 
+  /// Kinetic energy in the centre-of-mass frame, sum_i m_i |v_i - V|^2 / 2, and (if wanted) the
+  /// centre-of-mass velocity V. Collisions conserve momentum, so they change only this part.
+  /// Sums run in the caller's id order (not storage order, which the periodic re-sort changes),
+  /// so the rescaling factor, and hence the dynamics, is bitwise the same in both modes.
+  double peculiar_kinetic_energy(double* V_out) const {
+    std::vector<std::int32_t> order(static_cast<std::size_t>(N_));  // transient, 4 bytes per particle
+    for (std::int32_t i = 0; i < N_; ++i) order[id_[i]] = i;
+    double P[3] = {0, 0, 0}, M = 0;
+    for (const std::int32_t i : order) {
+      const double m = mass_[p_[i].sp];
+      P[0] += m * p_[i].vx; P[1] += m * p_[i].vy; P[2] += m * p_[i].vz;
+      M += m;
+    }
+    const double V[3] = {P[0] / M, P[1] / M, P[2] / M};
+    double ke = 0.0;
+    for (const std::int32_t i : order) {
+      const double ux = p_[i].vx - V[0], uy = p_[i].vy - V[1], uz = p_[i].vz - V[2];
+      ke += 0.5 * mass_[p_[i].sp] * (ux * ux + uy * uy + uz * uz);
+    }
+    if (V_out) { V_out[0] = V[0]; V_out[1] = V[1]; V_out[2] = V[2]; }
+    return ke;
+  }
+
+  /// Renumber the particles into the current cell order (fast path only). Particles diffuse away
+  /// from the initial spatial sort, and the candidate loops then read memory at random (~30 %
+  /// slower per collision at N = 32 000 after 300 cpp); re-sorting every kResortCpp cpp keeps
+  /// neighbours close in memory. Pure relabelling: heap positions, times and counters move with
+  /// the particles, so the event sequence is unchanged. Transient memory: 8 bytes per particle
+  /// plus one bit.
+  void resort() {
+    const std::size_t Nz = static_cast<std::size_t>(N_);
+    std::vector<std::int32_t> perm(Nz), inv(Nz);  // perm: new -> old, inv: old -> new
+    std::size_t n = 0;
+    for (std::size_t c = 0; c < head_.size(); ++c)
+      for (std::int32_t j = head_[c]; j >= 0; j = next_[j + 1]) perm[n++] = j;
+    if (n != Nz) throw core::RunError("event engine: cell lists lost a particle (internal error)");
+    for (std::size_t k = 0; k < Nz; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
+    for (std::size_t k = 0; k < Nz; ++k)
+      if (partner_[k] >= 0) partner_[k] = inv[partner_[k]];
+    for (auto& h : heap_) h.id = inv[h.id];
+    // in-place permutation new[i] = old[perm[i]] of every per-particle array, following cycles
+    std::vector<bool> done(Nz, false);
+    auto move = [&](std::size_t dst, std::size_t src) {
+      p_[dst] = p_[src];
+      for (int d = 0; d < 3; ++d) lc_[3 * dst + d] = lc_[3 * src + d];
+      id_[dst] = id_[src];
+      coll_time_[dst] = coll_time_[src];
+      partner_[dst] = partner_[src];
+      partner_count_[dst] = partner_count_[src];
+      last_coll_[dst] = last_coll_[src];
+    };
+    for (std::size_t start = 0; start < Nz; ++start) {
+      if (done[start]) continue;
+      const Particle fp = p_[start];
+      const std::int16_t fl[3] = {lc_[3 * start], lc_[3 * start + 1], lc_[3 * start + 2]};
+      const std::int32_t fid = id_[start], fpart = partner_[start];
+      const double fct = coll_time_[start], flast = last_coll_[start];
+      const std::uint32_t fpc = partner_count_[start];
+      std::size_t i = start;
+      for (;;) {
+        done[i] = true;
+        const std::size_t src = static_cast<std::size_t>(perm[i]);
+        if (src == start) {
+          p_[i] = fp;
+          for (int d = 0; d < 3; ++d) lc_[3 * i + d] = fl[d];
+          id_[i] = fid; partner_[i] = fpart; coll_time_[i] = fct; last_coll_[i] = flast; partner_count_[i] = fpc;
+          break;
+        }
+        move(i, src);
+        i = src;
+      }
+    }
+    for (std::size_t k = 0; k < heap_.size(); ++k) hpos_[heap_[k].id] = static_cast<std::int32_t>(k);
+    std::fill(head_.begin(), head_.end(), -1);
+    for (std::int32_t k = N_; k-- > 0;) list_insert(k);  // lists in ascending index order
+    next_resort_ = ncoll_ + resort_every_;
+  }
+
   double exact_kinetic_energy() const {
     double ke = 0.0;
     for (std::int32_t i = 0; i < N_; ++i)
@@ -564,26 +753,38 @@ class EventEngine::Impl {
     need_wrap_ = false;
   }
 
+  /// Rescale the peculiar velocities about the centre-of-mass velocity V: v -> V + f (v - V).
+  /// Rescaling about zero (v -> f v) would multiply the total momentum by f at every rescale: its
+  /// round-off remnant (~1e-16 relative) then grows like sqrt(T0 / T_unscaled), e.g. by e^40 over
+  /// 800 cpp at alpha = 0.8, until the centre-of-mass motion holds all the kinetic energy, the
+  /// rescaling (triggered by the total energy) stops, and the peculiar motion collapses (the stall
+  /// "clock advanced 0" of a 258-particle run at ~840 cpp). About V the momentum is conserved.
   void rescale_velocities() {
     tau_ += 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     t_tau_ = now_;
     t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
     t_at_scale_ = now_;
     synchronise();
-    const double ke = exact_kinetic_energy();
+    double V[3];
+    const double ke = peculiar_kinetic_energy(V);
     if (!(ke > 0.0)) throw core::RunError("event engine: kinetic energy is zero, cannot rescale");
     const double f = std::sqrt(KE_target_ / ke);
     need_wrap_ = false;
     for (std::int32_t i = 0; i < N_; ++i) {
-      p_[i].vx *= f;
-      p_[i].vy *= f;
-      p_[i].vz *= f;
+      p_[i].vx = V[0] + f * (p_[i].vx - V[0]);
+      p_[i].vy = V[1] + f * (p_[i].vy - V[1]);
+      p_[i].vz = V[2] + f * (p_[i].vz - V[2]);
     }
-    KE_ = exact_kinetic_energy();
+    KE_ = peculiar_kinetic_energy(nullptr);
     ln_scale_ += std::log(f);
+    // Pending collisions are predicted afresh from the synchronised, rescaled state rather than
+    // mapped (t -> now + (t - now) / f): the mapped value differs from a fresh prediction by
+    // round-off, and the fast path re-predicts some pairs (at cell crossings) but not others, so
+    // mapping made the two modes part after a few thousand collisions. Fresh predictions keep
+    // the fast path and the reference bitwise together; cost: N predictions per rescale.
     for (std::int32_t i = 0; i < N_; ++i) {
-      if (coll_time_[i] < kNever) coll_time_[i] = now_ + (coll_time_[i] - now_) / f;
       if (std::isfinite(last_coll_[i])) last_coll_[i] = now_ - (now_ - last_coll_[i]) / f;
+      predict_collision(i);
     }
     for (std::size_t k = 0; k < heap_.size(); ++k) heap_[k].t = event_key(heap_[k].id);
     heapify();
@@ -602,7 +803,10 @@ class EventEngine::Impl {
 
   void advance_collisions(std::uint64_t n) {
     const std::uint64_t target = ncoll_ + n;
-    while (ncoll_ < target) step();
+    while (ncoll_ < target) {
+      step();
+      if (ncoll_ >= next_resort_) resort();
+    }
   }
   void advance_to_cpp(double cpp) {
     const double target = std::ceil(cpp * 0.5 * N_ - 1e-9);
@@ -617,6 +821,7 @@ class EventEngine::Impl {
       force_elastic_ = false;
     }
     ncoll_ = 0;
+    if (!reference_) next_resort_ = resort_every_;
     events_ = 0;
     stall_events_ = 0;
     stall_time_ = now_;
@@ -628,7 +833,7 @@ class EventEngine::Impl {
     t_unscaled_acc_ = 0.0;
     t_at_scale_ = now_;
     ln_scale_ = 0.0;
-    KE_ = exact_kinetic_energy();
+    KE_ = peculiar_kinetic_energy(nullptr);
     KE_target_ = KE_;
     update_temperature();
   }
@@ -752,9 +957,11 @@ class EventEngine::Impl {
   double w_ = 0;
   std::vector<int> range_ab_, range_a_;
   std::vector<std::vector<int>> layers_;
-  std::vector<std::int32_t> head_, next_;
+  std::vector<std::int32_t> head_;
+  std::vector<std::int32_t> next_;  // link of particle j at next_[j + 1]; next_[0] = -1 (see gather())
   std::vector<std::int16_t> lc_;
   std::vector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
+  std::uint64_t resort_every_ = 0, next_resort_ = std::numeric_limits<std::uint64_t>::max();
   bool need_wrap_ = false;
   // particles
   std::vector<Particle> p_;  // one 64-byte cache line per particle
@@ -762,9 +969,12 @@ class EventEngine::Impl {
   std::vector<double> coll_time_, last_coll_;
   std::vector<std::int32_t> partner_;
   std::vector<HeapEntry> heap_;
+  std::vector<std::int32_t> cand_j_;  // candidate buffer of gather() / best_of_candidates()
+  std::vector<std::uint8_t> cand_w_;
+  std::size_t ncand_ = 0;
   std::vector<std::int32_t> hpos_;
   // clocks and energy
-  double now_ = 0, KE_ = 0, KE_target_ = 0, sqrtT_ = 0;
+  double now_ = 0, KE_ = 0, KE_target_ = 0, sqrtT_ = 0;  // KE_: peculiar (centre-of-mass frame)
   double ln_scale_ = 0, t_unscaled_acc_ = 0, t_at_scale_ = 0, tau_ = 0, t_tau_ = 0;
   // counters
   std::uint64_t ncoll_ = 0, events_ = 0, tc_elastic_ = 0;

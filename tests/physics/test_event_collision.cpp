@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdint>
 
 #include "granmix/core/error.hpp"
 #include "granmix/engine/event.hpp"
@@ -42,6 +43,33 @@ TEST(HardSphere, StableRootForTinyGap) {
   const double dt = collision_delay(-(1.0 + 1e-12), 0, 0, 1e3, 0, 0, 1.0);
   EXPECT_GT(dt, 0.0);
   EXPECT_NEAR(dt / 1e-15, 1.0, 1e-3);
+}
+
+TEST(HardSphere, BranchlessDelayIsBitwiseIdentical) {
+  // The branch-free variant used in the engine's candidate loops must return exactly the same
+  // double as collision_delay() (EXPECT_EQ, no tolerance), in every case: hit, miss, receding,
+  // overlapping, exact contact, zero relative velocity, and random pairs.
+  const double cases[][7] = {{-2, 0, 0, 2, 0, 0, 1},          {-3, 0.6, 0, 1, 0, 0, 1}, {-3, 1.2, 0, 1, 0, 0, 1},
+                             {3, 0, 0, 1, 0, 0, 1},           {0.999, 0, 0, 1, 0, 0, 1}, {-0.999999999, 0, 0, 1, 0, 0, 1},
+                             {-1, 0, 0, 1, 0, 0, 1},          {-2, 0, 0, 0, 0, 0, 1},   {-3, 1, 0, 1, 0, 0, 1},
+                             {-(1 + 1e-12), 0, 0, 1e3, 0, 0, 1}, {0, 0, 0, 0, 0, 0, 1}};
+  for (const auto& q : cases)
+    EXPECT_EQ(granmix::physics::collision_delay_branchless(q[0], q[1], q[2], q[3], q[4], q[5], q[6]),
+              collision_delay(q[0], q[1], q[2], q[3], q[4], q[5], q[6]));
+  std::uint64_t state = 12345;
+  auto u = [&]() {  // uniform in [-1.5, 1.5) (64-bit LCG, deterministic)
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return 3.0 * static_cast<double>(state >> 11) / 9007199254740992.0 - 1.5;
+  };
+  int hits = 0;
+  for (int k = 0; k < 200000; ++k) {
+    const double r[3] = {u(), u(), u()}, v[3] = {u(), u(), u()}, sigma = 0.2 + std::abs(u());
+    const double a = granmix::physics::collision_delay_branchless(r[0], r[1], r[2], v[0], v[1], v[2], sigma);
+    const double b = collision_delay(r[0], r[1], r[2], v[0], v[1], v[2], sigma);
+    ASSERT_EQ(a, b) << "case " << k;
+    hits += b < kNever;
+  }
+  EXPECT_GT(hits, 10000);  // the random set exercises the hitting branch too
 }
 
 TEST(HardSphere, HeadOnEqualMassElasticSwaps) {

@@ -137,13 +137,16 @@ TEST(EventEngine, ElasticEnergyConserved_Full) {
   elastic_energy(1000000);
 }
 
-TEST(EventEngine, FastPathMatchesReference) {
-  // 200 particles, binary, size ratio 3, phi = 0.3, alpha = 0.9, no rescaling: the first 10^4
-  // collisions (pairs and times) must agree. Collision times are computed from the pair state at
-  // max(t_i, t_j) only, so both modes do the same arithmetic and agree bitwise in practice;
-  // 1e-9 (relative to the time) is the bound, far above round-off.
+namespace {
+void fast_matches_reference(bool rescale) {
+  // 200 particles, binary, size ratio 3, phi = 0.3, alpha = 0.9: the first 10^4 collisions (pairs
+  // and times) must agree. Collision times are computed from the pair state at max(t_i, t_j)
+  // only, so both modes do the same arithmetic and agree bitwise in practice; 1e-9 (relative to
+  // the time) is the bound, far above round-off. With rescaling (~8 rescales in 100 cpp)
+  // the rescaling factor is summed in the caller's id order, so the fast path's periodic re-sort
+  // into cell order (every 10 cpp) does not change it either.
   auto sc = scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.3, 0.9, 0.9, 0.9));
-  sc.run.rescale = false;
+  sc.run.rescale = rescale;
   const BoxCount box = granmix::core::box_for_count(sc.mixture, 200);
   const auto init = granmix::core::make_initial_state(sc.mixture, box, 21);
   auto es_ref = sc.engine;
@@ -169,6 +172,10 @@ TEST(EventEngine, FastPathMatchesReference) {
   EXPECT_GE(fast.min_gap(), -kOverlapTol);
   EXPECT_GE(ref.min_gap(), -kOverlapTol);
 }
+}  // namespace
+
+TEST(EventEngine, FastPathMatchesReference) { fast_matches_reference(false); }
+TEST(EventEngine, FastPathMatchesReferenceWithRescaling) { fast_matches_reference(true); }
 
 TEST(EventEngine, StallStopsWithRunError) {
   // Three spheres on a line with alpha = 0.05 < 7 - 4 sqrt(3): 1D inelastic collapse, infinitely
@@ -213,6 +220,7 @@ void tc_prevents_collapse(double cpp) {
   std::printf("TC test: %.0f cpp in %.2f s, tc_elastic = %llu of %llu collisions\n", cpp,
               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(),
               static_cast<unsigned long long>(o.tc_elastic), static_cast<unsigned long long>(e.collisions()));
+  std::printf("TC test: momentum error %.3g (relative), min gap %.3g\n", momentum_error(e), o.min_gap);
   EXPECT_NEAR(o.cpp, cpp, 0.01);
   EXPECT_GE(o.min_gap, -kOverlapTol);
   EXPECT_LT(momentum_error(e), 1e-12);
@@ -225,6 +233,29 @@ TEST(EventEngine, TcModelPreventsCollapse_Full) {
   tc_prevents_collapse(2000);
 }
 
+TEST(EventEngine, LongRescaledRunKeepsMomentumAndDoesNotStall) {
+  // Regression: 258 spheres, phi = 0.2, alpha = 0.8, L = 0.8 L_vortex (stable), rescaling on,
+  // 1500 cpp (ln T_unscaled ~ -170). Rescaling v -> f v used to multiply the total momentum by
+  // the cumulative factor sqrt(T0 / T_unscaled) ~ e^85: by ~650 cpp the centre-of-mass motion held
+  // all the kinetic energy, rescaling stopped, and the run stalled at ~840 cpp. Rescaling about
+  // the centre-of-mass velocity conserves momentum. Bounds: momentum 1e-12 relative (round-off,
+  // as in the other tests); T within the rescaling band [0.5, 1] of the initial T (1e-9 slack);
+  // the measured cooling per cpp within 10 % of Haff theory (a loose sanity bound: this tiny
+  // system has finite-size corrections of a few %).
+  auto sc = scene_for(Mixture::monodisperse(0.2, 0.8));
+  const auto pred = granmix::theory::predict(granmix::theory::MixtureParams::monodisperse(0.2, 0.8));
+  const BoxCount box = granmix::core::box_for_side(sc.mixture, 0.8 * pred.L_vortex_over_sigma12);
+  EventEngine e(sc, box, 1);
+  e.advance_to_cpp(1500);
+  const auto o = e.observe();
+  EXPECT_NEAR(o.cpp, 1500.0, 2.0 / static_cast<double>(box.N));
+  EXPECT_LT(momentum_error(e), 1e-12);
+  EXPECT_GE(o.T, 0.5 - 1e-9);
+  EXPECT_LE(o.T, 1.0 + 1e-9);
+  EXPECT_NEAR(-o.lnT_unscaled / 1500.0 / pred.cooling_rate_per_cpp, 1.0, 0.10);
+  EXPECT_GE(e.min_gap(), -kOverlapTol);
+}
+
 TEST(Driver, FactoryAndReplicates) {
   auto sc = scene_for(Mixture::monodisperse(0.1, 0.9));
   sc.run.cpp = 10;
@@ -233,9 +264,9 @@ TEST(Driver, FactoryAndReplicates) {
   sc.run.seed = 100;
   const BoxCount box = granmix::core::box_for_count(sc.mixture, 300);
   EXPECT_EQ(granmix::engine::make_engine(sc, box, 1)->kind(), "event");
-  auto soft = sc;
-  soft.engine.kind = "soft";
-  EXPECT_THROW(granmix::engine::make_engine(soft, box, 1), granmix::core::InputError);
+  auto bad = sc;  // (the factory now also builds the soft engine: an unknown kind is the error case)
+  bad.engine.kind = "no-such-engine";
+  EXPECT_THROW(granmix::engine::make_engine(bad, box, 1), granmix::core::InputError);
   const auto r = granmix::engine::run_replicates(sc, box, 3, 2);
   ASSERT_EQ(r.runs.size(), 3u);
   EXPECT_EQ(r.runs[2].seed, 102u);

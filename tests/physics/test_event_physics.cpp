@@ -68,6 +68,22 @@ void cooling(const Mixture& m, const granmix::theory::MixtureParams& tp, const c
               g.mean / pred.T1_over_T2);
   std::printf("[%s] collision rate / Enskog: %.4f +- %.4f\n", name, q.mean, q.stderr_);
   // 3 % tolerance (the issue's). The replicate standard errors (printed) are ~0.1-0.3 %.
+  // Systematic deviation at this box size (measured, same seeds): binary cooling per cpp -1.6 %
+  // (0.9837 +- 0.0016), T1/T2 +1.7 % (1.0166 +- 0.0034); monodisperse cooling -0.6 % (0.994 +- 0.004).
+  // It is a finite-size effect, not the Sonine (fourth-cumulant) truncation of the c = 0 theory:
+  //  - it grows with L / L_vortex (binary, ~1e6 collisions each: cooling ratio 0.9986 +- 0.0021,
+  //    0.9837, 0.9779, 0.9692 and T1/T2 ratio 1.0016 +- 0.0041, 1.0166, 1.0224, 1.0302 at
+  //    L/L_vortex = 0.4, 0.6, 0.8, 0.9; monodisperse 1.0037 +- 0.0029, 0.994, 0.9886 at 0.4, 0.6, 0.8),
+  //    whereas a Sonine correction would not depend on L;
+  //  - the measured fourth cumulants are small and L-independent within errors: monodisperse
+  //    a2 = -0.015 +- 0.002 (the first-Sonine value at alpha = 0.9 is -0.0146, which shifts the
+  //    cooling per cpp by only (1 + 3 a2/16) / (1 - a2/16) - 1 = a2/4 = -0.4 %); binary a2 = -0.00 to
+  //    -0.015 (heavy) and -0.01 to -0.03 (light).
+  // Explanation: as L approaches L_vortex the longest shear modes (k = 2 pi / L) of the HCS decay ever
+  // more slowly in the rescaled dynamics, so correlated (collective) velocity fluctuations build up;
+  // their share of the kinetic energy does not enter the relative velocity at contact, hence less
+  // dissipation per collision, and a collective flow carries kinetic energy proportional to mass, hence
+  // T_heavy / T_light (here T1/T2, m1/m2 = 4) above the molecular-chaos value.
   EXPECT_NEAR(c.mean / pred.cooling_rate_per_cpp, 1.0, 0.03);
   EXPECT_NEAR(g.mean / pred.T1_over_T2, 1.0, 0.03);
 }

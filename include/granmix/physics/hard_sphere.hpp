@@ -46,6 +46,24 @@ GRANMIX_HD inline double collision_delay(double rx, double ry, double rz, double
   return c / (-b + sqrt(disc));
 }
 
+/// collision_delay() without data-dependent branches: bitwise the same result for every finite input
+/// (the same operations in the same order; only the selection of 0 / kNever is done by selects,
+/// with the square root and the division always evaluated, their results discarded when unused).
+/// For hot candidate loops, where the receding / missing / hitting cases are unpredictable and a
+/// mispredicted branch costs more than the sqrt and division.
+GRANMIX_HD inline double collision_delay_branchless(double rx, double ry, double rz, double vx, double vy, double vz,
+                                                    double sigma) {
+  const double b = rx * vx + ry * vy + rz * vz;
+  const double c = rx * rx + ry * ry + rz * rz - sigma * sigma;
+  const double a = vx * vx + vy * vy + vz * vz;
+  const double disc = b * b - a * c;
+  const double root = sqrt(disc > 0.0 ? disc : 0.0);
+  const double hit = c / (-b + root);  // inf or NaN where unused (b >= 0 or disc <= 0)
+  const bool approaching = b < 0.0, overlapping = c <= 0.0, touches = disc > 0.0;
+  const double dt = overlapping ? 0.0 : hit;
+  return (approaching & (overlapping | touches)) ? dt : kNever;
+}
+
 /// Velocity changes of a binary collision of smooth spheres with normal restitution.
 struct CollisionResult {
   double dvix, dviy, dviz;  ///< change of v_i (length/time)
