@@ -1,10 +1,15 @@
 // Soft-sphere engine throughput driver (not a timed test).
 // Scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
-// Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3]
+// Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
-// equivalent collisions per second, list rebuilds, and the peak RSS per particle.
+// equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
+// the part above the RSS the process had before the engine was made, which at small N is mostly
+// the libraries and the Kokkos runtime). "cpu_per_thread" divides by the CPU time the process
+// used instead of the wall time: a figure less distorted when other jobs share the cores.
+#include <time.h>
+
 #include <Kokkos_Core.hpp>
 #include <algorithm>
 #include <chrono>
@@ -26,6 +31,11 @@ long peak_rss_bytes() {
     if (line.rfind("VmHWM:", 0) == 0) return std::atol(line.c_str() + 6) * 1024L;
   return -1;
 }
+double cpu_seconds() {
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -33,13 +43,14 @@ int main(int argc, char** argv) {
   int rc = 0;
   {
     long N = 32768, steps = 2000, warmup = 200, repeat = 3;
-    double size_ratio = 1.0;
+    double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
     for (int i = 1; i + 1 < argc; ++i) {
       if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--size-ratio")) size_ratio = std::atof(argv[++i]);
       else if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--warmup")) warmup = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atol(argv[++i]);
+      else if (!std::strcmp(argv[i], "--skin")) skin = std::atof(argv[++i]);
     }
     granmix::core::Scene sc;
     sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, size_ratio, 0.2, 0.9, 0.9, 0.9);
@@ -47,32 +58,38 @@ int main(int argc, char** argv) {
     sc.engine.overlap = 0.01;
     sc.engine.steps_per_contact = 50;
     sc.run.rescale = false;
+    if (skin >= 0) sc.engine.skin = skin;
     const auto box = granmix::core::box_for_count(sc.mixture, N);
+    const long rss_before = peak_rss_bytes();
     granmix::engine::SoftEngine<Kokkos::DefaultExecutionSpace> e(sc, box, 1);
     e.step_n(static_cast<std::uint64_t>(warmup));
-    std::vector<double> rates, coll_rates;
+    std::vector<double> rates, coll_rates, cpu_rates;
     for (long r = 0; r < repeat; ++r) {
       const double c0 = e.observe().cpp;
       Kokkos::fence();
       const auto t0 = std::chrono::steady_clock::now();
+      const double cpu0 = cpu_seconds();
       e.step_n(static_cast<std::uint64_t>(steps));
       Kokkos::fence();
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      cpu_rates.push_back(static_cast<double>(N) * steps / (cpu_seconds() - cpu0));
       const double c1 = e.observe().cpp;
       rates.push_back(static_cast<double>(N) * steps / s);
       coll_rates.push_back((c1 - c0) * 0.5 * N / s);
     }
     std::sort(rates.begin(), rates.end());
     std::sort(coll_rates.begin(), coll_rates.end());
+    std::sort(cpu_rates.begin(), cpu_rates.end());
     const auto st = e.stats();
     const double med = rates[rates.size() / 2];
     std::printf(
         "{\"bench\": \"soft\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, \"steps\": %ld, "
         "\"repeat\": %ld, \"particle_steps_per_second\": %.4g, \"per_thread\": %.4g, \"min\": %.4g, \"max\": %.4g, "
-        "\"collisions_per_second\": %.4g, \"list_builds\": %llu, \"peak_rss_bytes_per_particle\": %.1f}\n",
+        "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, "
+        "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f}\n",
         N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
-        coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds),
-        static_cast<double>(peak_rss_bytes()) / N);
+        cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds),
+        static_cast<double>(peak_rss_bytes()) / N, static_cast<double>(peak_rss_bytes() - rss_before) / N);
   }
   Kokkos::finalize();
   return rc;

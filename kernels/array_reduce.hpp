@@ -6,6 +6,13 @@
 
 namespace granmix::kernels {
 
+/// Particles per work item of the particle loops: 128 where the execution space runs on the host
+/// (fewer reductions into memory, sums kept in registers), 1 on devices (one thread each).
+template <class ExecSpace>
+inline int host_chunk() {
+  return Kokkos::SpaceAccessibility<Kokkos::HostSpace, typename ExecSpace::memory_space>::accessible ? 128 : 1;
+}
+
 template <class Derived>
 struct ArraySum {
   using value_type = double[];
@@ -13,7 +20,7 @@ struct ArraySum {
 
   explicit ArraySum(unsigned n) : value_count(n) {}
 
-  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type sums) const {
+  KOKKOS_FORCEINLINE_FUNCTION void operator()(const int i, value_type sums) const {
     static_cast<const Derived*>(this)->contribute(i, sums);
   }
   KOKKOS_INLINE_FUNCTION void init(value_type sums) const {

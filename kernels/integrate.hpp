@@ -1,10 +1,15 @@
 #pragma once
 /// \file integrate.hpp
-/// Velocity-Verlet integration of the soft-sphere engine, split around the force pass:
-///   kick_drift: v <- s v + a dt/2 (s: the rescaling factor from the last step), x <- x + v dt,
-///               wrap into [0, L); returns the largest squared displacement since the last
-///               neighbour-list build (the only scalar the host reads every step);
-///   kick:       v <- v + a dt/2 and per-species sums of m |v|^2 and of m v (on the device).
+/// Velocity-Verlet integration of the soft-sphere engine: one particle pass per step.
+/// Between steps the velocity View holds the half-step velocity v(t - dt/2) (the second
+/// half-kick of the previous step is not stored: contact_forces computes its kinetic sums from
+/// v + a dt/2 on the fly), so the pass completes it and starts the next one:
+///   u = v + a dt/2 * complete   (the full-step velocity v(t); complete = 0 when v already is it)
+///   v <- s u + a dt/2           (s: the rescaling factor of the last step, read on the device)
+///   x <- x + v dt, wrapped into [0, L)
+/// and returns the largest |v|^2 of the new half-step velocities (NaN if any is NaN): the host
+/// bounds every displacement since the last neighbour-list build by the sum of sqrt(max |v|^2) dt
+/// (the only scalar it reads every step; no reference positions are stored or read).
 #include <Kokkos_Core.hpp>
 
 #include "kernels/array_reduce.hpp"
@@ -15,78 +20,41 @@ namespace granmix::kernels {
 template <class ExecSpace, class PosView, class MemSpace>
 double kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
                   const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
-                  const PosView& xr, const PosView& yr, const PosView& zr,
-                  const Kokkos::View<double*, MemSpace>& state, int scale_index, double dt, double L) {
-  const double half = 0.5 * dt, invL = 1.0 / L;
+                  const Kokkos::View<double*, MemSpace>& state, int scale_index, double dt, double L,
+                  double complete = 0.0) {
+  const double half = 0.5 * dt;
+  const int n = static_cast<int>(x.extent(0)), chunk = host_chunk<ExecSpace>();
   double worst = 0.0;
   Kokkos::parallel_reduce(
-      "granmix::soft::kick_drift", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(x.extent(0))),
-      KOKKOS_LAMBDA(const int i, double& w) {
+      "granmix::soft::kick_drift", Kokkos::RangePolicy<ExecSpace>(exec, 0, (n + chunk - 1) / chunk),
+      KOKKOS_LAMBDA(const int c, double& w) {
         const double s = state(scale_index);
-        const double ux = s * vx(i) + ax(i) * half, uy = s * vy(i) + ay(i) * half, uz = s * vz(i) + az(i) * half;
-        vx(i) = ux;
-        vy(i) = uy;
-        vz(i) = uz;
-        // A particle moves far less than L per step (the skin check guarantees it), so one
-        // conditional shift wraps it; a tiny negative coordinate can round to exactly L.
-        double px = x(i) + ux * dt, py = y(i) + uy * dt, pz = z(i) + uz * dt;
-        px = px < 0 ? px + L : (px >= L ? px - L : px);
-        py = py < 0 ? py + L : (py >= L ? py - L : py);
-        pz = pz < 0 ? pz + L : (pz >= L ? pz - L : pz);
-        x(i) = px < L ? px : 0.0;
-        y(i) = py < L ? py : 0.0;
-        z(i) = pz < L ? pz : 0.0;
-        const double dx = min_image(px - xr(i), L, invL), dy = min_image(py - yr(i), L, invL),
-                     dz = min_image(pz - zr(i), L, invL);
-        const double d2 = dx * dx + dy * dy + dz * dz;
-        w = d2 > w ? d2 : w;
+        const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
+        double wc = w;  // a register, not the reduction slot, inside the chunk
+        for (int i = i0; i < i1; ++i) {
+          const double axi = ax(i), ayi = ay(i), azi = az(i);
+          // Second half-kick of the last step (not stored), then the first one of this step.
+          const double fx = vx(i) + axi * complete, fy = vy(i) + ayi * complete, fz = vz(i) + azi * complete;
+          const double ux = s * fx + axi * half, uy = s * fy + ayi * half, uz = s * fz + azi * half;
+          vx(i) = ux;
+          vy(i) = uy;
+          vz(i) = uz;
+          // A particle moves far less than L per step (the skin check guarantees it), so one
+          // conditional shift wraps it; a tiny negative coordinate can round to exactly L.
+          double px = x(i) + ux * dt, py = y(i) + uy * dt, pz = z(i) + uz * dt;
+          px = px < 0 ? px + L : (px >= L ? px - L : px);
+          py = py < 0 ? py + L : (py >= L ? py - L : py);
+          pz = pz < 0 ? pz + L : (pz >= L ? pz - L : pz);
+          x(i) = px < L ? px : 0.0;
+          y(i) = py < L ? py : 0.0;
+          z(i) = pz < L ? pz : 0.0;
+          const double u2 = ux * ux + uy * uy + uz * uz;
+          wc = (u2 > wc || u2 != u2) ? u2 : wc;  // keeps a NaN
+        }
+        w = wc;
       },
       Kokkos::Max<double>(worst));
   return worst;
-}
-
-/// Sums of the kick: [s] = sum over species s of m |v|^2, then [S + 3 s + c] = sum m v_c.
-inline unsigned kick_sum_count(int S) { return static_cast<unsigned>(4 * S); }
-
-template <class PosView, class SpeciesView, class MassView>
-struct Kick : ArraySum<Kick<PosView, SpeciesView, MassView>> {
-  PosView vx, vy, vz, ax, ay, az;
-  SpeciesView species;
-  MassView mass;
-  double half;
-  int S;
-  explicit Kick(unsigned n) : ArraySum<Kick>(n) {}
-  KOKKOS_INLINE_FUNCTION void contribute(const int i, double* sums) const {
-    const double ux = vx(i) + ax(i) * half, uy = vy(i) + ay(i) * half, uz = vz(i) + az(i) * half;
-    vx(i) = ux;
-    vy(i) = uy;
-    vz(i) = uz;
-    const int s = species(i);
-    const double m = mass(s);
-    sums[s] += m * (ux * ux + uy * uy + uz * uz);
-    sums[S + 3 * s + 0] += m * ux;
-    sums[S + 3 * s + 1] += m * uy;
-    sums[S + 3 * s + 2] += m * uz;
-  }
-};
-
-template <class ExecSpace, class PosView, class SpeciesView, class MassView, class SumView>
-void kick(const ExecSpace& exec, const PosView& vx, const PosView& vy, const PosView& vz, const PosView& ax,
-          const PosView& ay, const PosView& az, const SpeciesView& species, const MassView& mass, double dt, int S,
-          const SumView& sums) {
-  Kick<PosView, SpeciesView, MassView> k(kick_sum_count(S));
-  k.vx = vx;
-  k.vy = vy;
-  k.vz = vz;
-  k.ax = ax;
-  k.ay = ay;
-  k.az = az;
-  k.species = species;
-  k.mass = mass;
-  k.half = 0.5 * dt;
-  k.S = S;
-  Kokkos::parallel_reduce("granmix::soft::kick", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(vx.extent(0))),
-                          k, sums);
 }
 
 }  // namespace granmix::kernels

@@ -7,6 +7,7 @@
 /// Rows are sorted by neighbour index, so the list (and every force sum) is independent of the
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
+#include <utility>
 
 namespace granmix::kernels {
 
@@ -23,10 +24,13 @@ struct CellBins {
   int nc = 0;          ///< cells per side
   double cell = 0;     ///< cell side (>= smallest cutoff)
   int species = 0;
-  Kokkos::View<int*, MemSpace> cell_of;     ///< (N) bin of each particle: species * nc^3 + cell
+  double inv_cell = 0; ///< nc / L
+  Kokkos::View<int*, MemSpace> rank;        ///< (N) scratch: a particle's rank in its bin while binning
   Kokkos::View<int*, MemSpace> bin_start;   ///< (S nc^3 + 1)
-  Kokkos::View<int*, MemSpace> bin_fill;    ///< (S nc^3) cursor
-  Kokkos::View<int*, MemSpace> sorted;      ///< (N) particle ids grouped by bin
+  Kokkos::View<int*, MemSpace> sorted;      ///< (N) particle ids grouped by bin, ascending within a bin
+  /// True once the caller has permuted its particles into bin order (permute_into_bin_order):
+  /// then sorted(k) == k, and the neighbour search reads bins as contiguous index ranges.
+  bool identity = false;
 };
 
 /// Minimum-image difference along one axis for coordinates inside [0, L) (so |d| < L): two
@@ -36,7 +40,14 @@ KOKKOS_INLINE_FUNCTION double min_image(double d, double L, double /*invL*/) {
   return d > h ? d - L : (d < -h ? d + L : d);
 }
 
-/// Bin particles. `cutoff` is (S x S) pair cutoffs; the cell size is the smallest cutoff, or
+/// Cell of a coordinate in [0, L) along one axis (clamped: a coordinate may round to L).
+KOKKOS_INLINE_FUNCTION int cell_coord(double x, double inv_cell, int nc) {
+  const int c = static_cast<int>(x * inv_cell);
+  return c < 0 ? 0 : (c >= nc ? nc - 1 : c);
+}
+
+/// Bin particles. No per-particle bin index is stored: it is recomputed from the positions
+/// (cell_coord) wherever it is needed, and the bin start array doubles as the counter. `cutoff` is (S x S) pair cutoffs; the cell size is the smallest cutoff, or
 /// L / floor(L / cut_min) so cells tile the box.
 template <class ExecSpace, class PosView, class SpeciesView, class MemSpace>
 void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
@@ -46,50 +57,87 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
   if (nc < 1) nc = 1;
   if (nc > 1024) nc = 1024;
   const int nbins = n_species * nc * nc * nc;
-  if (b.cell_of.extent(0) != static_cast<std::size_t>(N)) {
-    b.cell_of = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::cell_of"), N);
+  if (b.rank.extent(0) != static_cast<std::size_t>(N)) {
+    b.rank = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::bin_rank"), N);
     b.sorted = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::sorted"), N);
   }
-  if (b.bin_start.extent(0) != static_cast<std::size_t>(nbins + 1)) {
+  if (b.bin_start.extent(0) != static_cast<std::size_t>(nbins + 1))
     b.bin_start = Kokkos::View<int*, MemSpace>("granmix::soft::bin_start", nbins + 1);
-    b.bin_fill = Kokkos::View<int*, MemSpace>("granmix::soft::bin_fill", nbins);
-  }
   b.nc = nc;
   b.cell = L / nc;
   b.species = n_species;
   const double inv_cell = nc / L;
-  auto cell_of = b.cell_of;
+  b.inv_cell = inv_cell;
+  auto rank = b.rank;
   auto start = b.bin_start;
-  auto fill = b.bin_fill;
   auto sorted = b.sorted;
-  Kokkos::deep_copy(exec, fill, 0);
+  Kokkos::deep_copy(exec, start, 0);
   Kokkos::parallel_for(
       "granmix::soft::bin_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        int cx = static_cast<int>(x(i) * inv_cell), cy = static_cast<int>(y(i) * inv_cell),
-            cz = static_cast<int>(z(i) * inv_cell);
-        cx = cx < 0 ? 0 : (cx >= nc ? nc - 1 : cx);
-        cy = cy < 0 ? 0 : (cy >= nc ? nc - 1 : cy);
-        cz = cz < 0 ? 0 : (cz >= nc ? nc - 1 : cz);
-        const int bin = ((species(i) * nc + cz) * nc + cy) * nc + cx;
-        cell_of(i) = bin;
-        Kokkos::atomic_increment(&fill(bin));
+        const int bin = ((species(i) * nc + cell_coord(z(i), inv_cell, nc)) * nc + cell_coord(y(i), inv_cell, nc)) * nc +
+                        cell_coord(x(i), inv_cell, nc);
+        rank(i) = Kokkos::atomic_fetch_add(&start(bin), 1);
       });
   Kokkos::parallel_scan(
-      "granmix::soft::bin_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, nbins),
+      "granmix::soft::bin_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, nbins + 1),
       KOKKOS_LAMBDA(const int k, int& acc, const bool final) {
-        const int c = fill(k);
-        if (final) {
-          start(k) = acc;
-          fill(k) = acc;
-        }
+        const int c = k < nbins ? start(k) : 0;
+        if (final) start(k) = acc;
         acc += c;
-        if (final && k == nbins - 1) start(nbins) = acc;
       });
   Kokkos::parallel_for(
       "granmix::soft::bin_fill", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        const int slot = Kokkos::atomic_fetch_add(&fill(cell_of(i)), 1);
-        sorted(slot) = i;
+        const int bin = ((species(i) * nc + cell_coord(z(i), inv_cell, nc)) * nc + cell_coord(y(i), inv_cell, nc)) * nc +
+                        cell_coord(x(i), inv_cell, nc);
+        sorted(start(bin) + rank(i)) = i;
       });
+  // Threads fill a bin in any order: sort each bin by particle id (bins hold ~1 particle), so the
+  // bin order, and the permutation derived from it, is the same on every backend.
+  Kokkos::parallel_for(
+      "granmix::soft::bin_sort", Kokkos::RangePolicy<ExecSpace>(exec, 0, nbins), KOKKOS_LAMBDA(const int k) {
+        const int lo = start(k), hi = start(k + 1);
+        for (int a = lo + 1; a < hi; ++a) {
+          const int v = sorted(a);
+          int c = a - 1;
+          while (c >= lo && sorted(c) > v) {
+            sorted(c + 1) = sorted(c);
+            --c;
+          }
+          sorted(c + 1) = v;
+        }
+      });
+  b.identity = false;
+}
+
+/// Gather `src` into `dst` in bin order: dst(k) = src(sorted(k)). Up to three arrays per launch.
+template <class ExecSpace, class View, class MemSpace>
+void gather3(const ExecSpace& exec, const CellBins<MemSpace>& b, const View& s0, const View& s1, const View& s2,
+             const View& d0, const View& d1, const View& d2) {
+  auto perm = b.sorted;
+  Kokkos::parallel_for(
+      "granmix::soft::permute", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(perm.extent(0))),
+      KOKKOS_LAMBDA(const int k) {
+        const int p = perm(k);
+        d0(k) = s0(p);
+        d1(k) = s1(p);
+        d2(k) = s2(p);
+      });
+}
+
+/// Gather one array: dst(k) = src(sorted(k)).
+template <class ExecSpace, class View, class MemSpace>
+void gather1(const ExecSpace& exec, const CellBins<MemSpace>& b, const View& src, const View& dst) {
+  auto perm = b.sorted;
+  Kokkos::parallel_for(
+      "granmix::soft::permute", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(perm.extent(0))),
+      KOKKOS_LAMBDA(const int k) { dst(k) = src(perm(k)); });
+}
+
+/// After the caller has gathered every per-particle array into bin order (with gather3/gather1
+/// and the permutation b.sorted): the search then treats sorted as the identity.
+template <class MemSpace>
+void finish_bin_order(CellBins<MemSpace>& b) {
+  b.identity = true;
 }
 
 /// Visits every candidate j of particle i within the pair cutoff, over the stencil of each
@@ -99,35 +147,59 @@ struct StencilVisitor {
   PosView x, y, z;
   SpeciesView species;
   CutView cutoff;
-  Kokkos::View<int*, MemSpace> cell_of, start, sorted;
-  double L, invL, cell;
+  Kokkos::View<int*, MemSpace> start, sorted;
+  double L, invL, cell, inv_cell;
   int nc, S;
+  bool identity;
+
+  /// Candidates k0 <= k < k1 of the bin-ordered index range (contiguous bins).
+  template <class F>
+  KOKKOS_INLINE_FUNCTION void scan(const int i, const double xi, const double yi, const double zi, const double cut2,
+                                   const int k0, const int k1, F& f) const {
+    for (int k = k0; k < k1; ++k) {
+      const int j = identity ? k : sorted(k);
+      if (j == i) continue;
+      const double rx = min_image(xi - x(j), L, invL), ry = min_image(yi - y(j), L, invL),
+                   rz = min_image(zi - z(j), L, invL);
+      if (rx * rx + ry * ry + rz * rz < cut2) f(j);
+    }
+  }
 
   template <class F>
   KOKKOS_INLINE_FUNCTION void operator()(const int i, F&& f) const {
-    const int cell_idx = cell_of(i) % (nc * nc * nc);
-    const int cx = cell_idx % nc, cy = (cell_idx / nc) % nc, cz = cell_idx / (nc * nc);
     const int si = species(i);
+    const double xi = x(i), yi = y(i), zi = z(i);
+    const int cx = cell_coord(xi, inv_cell, nc), cy = cell_coord(yi, inv_cell, nc), cz = cell_coord(zi, inv_cell, nc);
     for (int sb = 0; sb < S; ++sb) {
       const double cut = cutoff(si, sb), cut2 = cut * cut;
       int r = static_cast<int>(ceil(cut / cell - 1e-12));
       if (r < 1) r = 1;
       const bool all = 2 * r + 1 >= nc;  // the stencil wraps the whole box: visit each cell once
-      const int lo = all ? 0 : -r, hi = all ? nc - 1 : r;
-      for (int dz = lo; dz <= hi; ++dz)
-        for (int dy = lo; dy <= hi; ++dy)
-          for (int dx = lo; dx <= hi; ++dx) {
-            const int ox = all ? dx : (cx + dx + nc) % nc, oy = all ? dy : (cy + dy + nc) % nc,
-                      oz = all ? dz : (cz + dz + nc) % nc;
-            const int nb = ((sb * nc + oz) * nc + oy) * nc + ox;
-            for (int k = start(nb); k < start(nb + 1); ++k) {
-              const int j = sorted(k);
-              if (j == i) continue;
-              const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
-                           rz = min_image(z(i) - z(j), L, invL);
-              if (rx * rx + ry * ry + rz * rz < cut2) f(j);
-            }
+      const int n = all ? nc : 2 * r + 1;
+      // Bins are x-fastest and contiguous: a stencil row (dz, dy) is one index range, or two
+      // where it wraps around the box; no modulo in the loop.
+      for (int a = 0; a < n; ++a) {
+        int oz = all ? a : cz - r + a;
+        oz = oz < 0 ? oz + nc : (oz >= nc ? oz - nc : oz);
+        for (int c = 0; c < n; ++c) {
+          int oy = all ? c : cy - r + c;
+          oy = oy < 0 ? oy + nc : (oy >= nc ? oy - nc : oy);
+          const int row = ((sb * nc + oz) * nc + oy) * nc;
+          if (all) {
+            scan(i, xi, yi, zi, cut2, start(row), start(row + nc), f);
+            continue;
           }
+          int x0 = cx - r, x1 = cx + r;  // inclusive; 2r + 1 < nc, so at most one end wraps
+          if (x0 < 0) {
+            scan(i, xi, yi, zi, cut2, start(row + x0 + nc), start(row + nc), f);
+            x0 = 0;
+          } else if (x1 >= nc) {
+            scan(i, xi, yi, zi, cut2, start(row), start(row + x1 - nc + 1), f);
+            x1 = nc - 1;
+          }
+          scan(i, xi, yi, zi, cut2, start(row + x0), start(row + x1 + 1), f);
+        }
+      }
     }
   }
 };
@@ -141,15 +213,14 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
   const int N = static_cast<int>(x.extent(0));
   const int nc = b.nc, S = b.species;
   const double cell = b.cell, invL = 1.0 / L;
-  auto cell_of = b.cell_of;
   auto start = b.bin_start;
   auto sorted = b.sorted;
   if (list.offsets.extent(0) != static_cast<std::size_t>(N + 1))
     list.offsets = Kokkos::View<int*, MemSpace>("granmix::soft::nlist_offsets", N + 1);
   auto offsets = list.offsets;
 
-  const StencilVisitor<PosView, SpeciesView, CutView, MemSpace> visit{x, y, z, species, cutoff, cell_of, start, sorted,
-                                                                    L, invL, cell, nc, S};
+  const StencilVisitor<PosView, SpeciesView, CutView, MemSpace> visit{x, y, z, species, cutoff, start, sorted,
+                                                                    L, invL, cell, b.inv_cell, nc, S, b.identity};
 
   Kokkos::parallel_for(
       "granmix::soft::nlist_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {

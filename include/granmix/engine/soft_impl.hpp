@@ -4,13 +4,22 @@
 /// the default space by make_soft_engine, and for each enabled backend by the tests). Host
 /// orchestration only: every loop over particles is a kernel of kernels/.
 ///
-/// Step: kick_drift (with the rescaling factor of the last step) -> neighbour list rebuilt when a
-/// particle moved more than skin/2 -> contact_forces -> kick -> a one-thread "finalize" kernel
-/// that accumulates contacts, clocks and the next rescaling factor on the device. The host reads
-/// one scalar per step (the largest displacement) and the state View at checks and samples.
+/// Step: kick_drift (the previous step's second half-kick, the rescaling factor of the last step,
+/// this step's first half-kick and the drift, in one pass) -> neighbour list rebuilt when a
+/// particle moved more than skin/2 (the particles are then permuted into cell order, so that
+/// neighbours are close in memory) -> contact_forces (forces, contact sums and the kinetic sums
+/// of the completed velocities) -> a one-thread "finalize" kernel that accumulates contacts,
+/// clocks and the next rescaling factor on the device. The host reads one scalar per step (the
+/// largest displacement) and the state View at checks and samples.
+///
+/// Storage order: the per-particle Views are in the bin order of the last rebuild; id_ maps a
+/// slot to the particle's original index, and snapshot() and error messages use the original
+/// order. Between steps the velocity Views hold v + a dt/2 short of the full-step velocity
+/// (v_offset_ = dt/2), except right after setup (v_offset_ = 0).
 #include <Kokkos_Core.hpp>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -44,13 +53,14 @@ class SoftEngine final : public SoftEngineBase {
 
   SoftEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, ExecSpace exec = ExecSpace())
       : exec_(exec), scene_(scene), box_(box) {
-    const core::Snapshot init = core::make_initial_state(scene.mixture, box, seed);
-    setup(init);
+    core::Snapshot init = core::make_initial_state(scene.mixture, box, seed);
+    setup(init, /*release=*/true);
   }
   /// Start from a given state (used by tests and to share a configuration with the event engine).
   SoftEngine(const core::Scene& scene, const core::BoxCount& box, const core::Snapshot& init, ExecSpace exec = ExecSpace())
       : exec_(exec), scene_(scene), box_(box) {
-    setup(init);
+    core::Snapshot& in = const_cast<core::Snapshot&>(init);  // only read: release = false
+    setup(in, /*release=*/false);
   }
 
   std::string kind() const override { return "soft"; }
@@ -104,18 +114,29 @@ class SoftEngine final : public SoftEngineBase {
     s.time = st[SoftState::kTime];
     s.tau = st[SoftState::kTau];
     s.cpp = observe().cpp;
-    auto copy = [](const Vec& v, std::vector<double>& out) {
+    // Back to the original particle order; velocities completed to full step (v + a v_offset_).
+    auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id_);
+    const double c = v_offset_;
+    auto copy = [&](const Vec& v, std::vector<double>& out) {
       auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
-      out.assign(h.data(), h.data() + h.extent(0));
+      out.resize(h.extent(0));
+      for (std::size_t k = 0; k < h.extent(0); ++k) out[hid(k)] = h(k);
+    };
+    auto copy_v = [&](const Vec& v, const Vec& a, std::vector<double>& out) {
+      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+      auto ha = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), a);
+      out.resize(h.extent(0));
+      for (std::size_t k = 0; k < h.extent(0); ++k) out[hid(k)] = h(k) + ha(k) * c;
     };
     copy(x_, s.x);
     copy(y_, s.y);
     copy(z_, s.z);
-    copy(vx_, s.vx);
-    copy(vy_, s.vy);
-    copy(vz_, s.vz);
+    copy_v(vx_, ax_, s.vx);
+    copy_v(vy_, ay_, s.vy);
+    copy_v(vz_, az_, s.vz);
     auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), species_);
-    s.species.assign(hs.data(), hs.data() + hs.extent(0));
+    s.species.resize(hs.extent(0));
+    for (std::size_t k = 0; k < hs.extent(0); ++k) s.species[hid(k)] = hs(k);
     s.mass = scene_.mixture.mass;
     s.diameter = scene_.mixture.diameter;
     return s;
@@ -141,7 +162,8 @@ class SoftEngine final : public SoftEngineBase {
   const kernels::NeighborList<Mem>& neighbor_list() const { return list_; }
 
  private:
-  void setup(const core::Snapshot& init) {
+  /// `release`: free each host array of `init` once it is on the device (the engine owns it).
+  void setup(core::Snapshot& init, bool release) {
     const auto& m = scene_.mixture;
     const auto& e = scene_.engine;
     S_ = m.species();
@@ -199,43 +221,54 @@ class SoftEngine final : public SoftEngineBase {
     Kokkos::deep_copy(pairs_.cutoff, hc);
 
     auto alloc = [&](const char* label) { return Vec(std::string(label), N_); };
+    // The initial state goes to the device one array at a time, each host array freed as soon
+    // as it is copied (when the engine owns it), so the peak memory holds at most one of them
+    // next to the device Views.
+    auto put = [&](const Vec& v, std::vector<double>& src) {
+      auto h = Kokkos::create_mirror_view(v);
+      for (std::size_t i = 0; i < src.size(); ++i) h(i) = src[i];
+      Kokkos::deep_copy(v, h);
+      if (release) std::vector<double>().swap(src);
+    };
     x_ = alloc("granmix::soft::x");
+    put(x_, init.x);
     y_ = alloc("granmix::soft::y");
+    put(y_, init.y);
     z_ = alloc("granmix::soft::z");
+    put(z_, init.z);
     vx_ = alloc("granmix::soft::vx");
+    put(vx_, init.vx);
     vy_ = alloc("granmix::soft::vy");
+    put(vy_, init.vy);
     vz_ = alloc("granmix::soft::vz");
+    put(vz_, init.vz);
+    species_ = Kokkos::View<int*, Mem>("granmix::soft::species", N_);
+    id_ = Kokkos::View<int*, Mem>("granmix::soft::id", N_);
+    {
+      auto h = Kokkos::create_mirror_view(species_);
+      auto hi = Kokkos::create_mirror_view(id_);
+      for (int i = 0; i < N_; ++i) {
+        h(i) = init.species[i];
+        hi(i) = i;
+      }
+      Kokkos::deep_copy(species_, h);
+      Kokkos::deep_copy(id_, hi);
+      if (release) std::vector<int>().swap(init.species);
+    }
     ax_ = alloc("granmix::soft::ax");
     ay_ = alloc("granmix::soft::ay");
     az_ = alloc("granmix::soft::az");
     bx_ = alloc("granmix::soft::ax_next");
     by_ = alloc("granmix::soft::ay_next");
     bz_ = alloc("granmix::soft::az_next");
-    xr_ = alloc("granmix::soft::x_ref");
-    yr_ = alloc("granmix::soft::y_ref");
-    zr_ = alloc("granmix::soft::z_ref");
-    species_ = Kokkos::View<int*, Mem>("granmix::soft::species", N_);
     mass_ = Vec("granmix::soft::mass", S_);
-    auto put = [](const Vec& v, const std::vector<double>& src) {
-      auto h = Kokkos::create_mirror_view(v);
-      for (std::size_t i = 0; i < src.size(); ++i) h(i) = src[i];
-      Kokkos::deep_copy(v, h);
-    };
-    put(x_, init.x);
-    put(y_, init.y);
-    put(z_, init.z);
-    put(vx_, init.vx);
-    put(vy_, init.vy);
-    put(vz_, init.vz);
-    put(mass_, m.mass);
     {
-      auto h = Kokkos::create_mirror_view(species_);
-      for (int i = 0; i < N_; ++i) h(i) = init.species[i];
-      Kokkos::deep_copy(species_, h);
+      auto h = Kokkos::create_mirror_view(mass_);
+      for (int s = 0; s < S_; ++s) h(s) = m.mass[s];
+      Kokkos::deep_copy(mass_, h);
     }
     state_ = Vec("granmix::soft::state", SoftState::kContacts + S_ * S_);
-    contact_sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
-    kick_sums_ = Vec("granmix::soft::kick_sums", kernels::kick_sum_count(S_));
+    sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
     max_overlap_ = Kokkos::View<double, Mem>("granmix::soft::max_overlap");
     {
       auto h = Kokkos::create_mirror_view(state_);
@@ -248,8 +281,9 @@ class SoftEngine final : public SoftEngineBase {
     nuH_coef_ = 16.0 * std::sqrt(M_PI) / 5.0 * n * m.sigma_ref() * m.sigma_ref() / std::sqrt(m.mbar());
     elastic_ = m.elastic();
     rebuild();
-    forces();
-    kick_sums_now();
+    forces(0.0);  // v holds the full-step initial velocities: kinetic sums of v itself
+    v_offset_ = 0.0;
+    finalize(0.0);
     energy0_ = total_energy();
     contacts_at_start_.assign(S_ * S_, 0.0);
   }
@@ -261,36 +295,48 @@ class SoftEngine final : public SoftEngineBase {
     return s.str();
   }
 
+  /// Bin, permute every per-particle View into bin order (the b* accelerations are dead here:
+  /// contact_forces overwrites them, so they serve as the scratch buffers), then build the list.
   void rebuild() {
     kernels::bin_particles(exec_, x_, y_, z_, species_, S_, L_, cut_min_, bins_);
+    kernels::gather3(exec_, bins_, x_, y_, z_, bx_, by_, bz_);
+    rotate3(x_, y_, z_);
+    kernels::gather3(exec_, bins_, vx_, vy_, vz_, bx_, by_, bz_);
+    rotate3(vx_, vy_, vz_);
+    kernels::gather3(exec_, bins_, ax_, ay_, az_, bx_, by_, bz_);
+    rotate3(ax_, ay_, az_);
+    // The bins' rank array is free once they are filled: the scratch for the integer arrays.
+    kernels::gather1(exec_, bins_, species_, bins_.rank);
+    std::swap(species_, bins_.rank);
+    kernels::gather1(exec_, bins_, id_, bins_.rank);
+    std::swap(id_, bins_.rank);
+    kernels::finish_bin_order(bins_);
     kernels::build_neighbor_list(exec_, x_, y_, z_, species_, pairs_.cutoff, L_, bins_, list_);
-    Kokkos::deep_copy(exec_, xr_, x_);
-    Kokkos::deep_copy(exec_, yr_, y_);
-    Kokkos::deep_copy(exec_, zr_, z_);
+    travel_ = 0.0;
     ++builds_;
   }
+  void rotate3(Vec& a, Vec& b, Vec& c) {
+    std::swap(a, bx_);
+    std::swap(b, by_);
+    std::swap(c, bz_);
+  }
 
-  void forces() {
+  void forces(double kin_half, double vmax = std::numeric_limits<double>::infinity()) {
     // Double-buffered accelerations: the new ones go to b*, the previous ones (a*) predict the
     // dashpot velocity; then the buffers swap (no copy).
     kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, bx_, by_, bz_, ax_, ay_, az_, species_, mass_, pairs_, list_,
-                            max_overlap_, L_, dt_, S_, contact_sums_);
+                            max_overlap_, L_, dt_, S_, sums_, kin_half, vmax);
     std::swap(ax_, bx_);
     std::swap(ay_, by_);
     std::swap(az_, bz_);
   }
 
-  void kick_sums_now() {
-    // Sums at the current velocities without changing them (zero-length kick).
-    kernels::kick(exec_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, 0.0, S_, kick_sums_);
-    finalize(0.0);
-  }
-
   /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
   void finalize(double dt) {
     auto state = state_;
-    auto cs = contact_sums_;
-    auto ks = kick_sums_;
+    auto cs = sums_;
+    auto ks = Kokkos::subview(sums_, Kokkos::make_pair(static_cast<int>(kernels::kinetic_sum_offset(S_)),
+                                                     static_cast<int>(kernels::contact_sum_count(S_))));
     const int S = S_;
     const double N = N_, T0 = T0_, coef = nuH_coef_;
     const bool rescale = rescale_ && !equilibrating_;
@@ -318,20 +364,22 @@ class SoftEngine final : public SoftEngineBase {
   }
 
   void step() {
-    const double d2 = kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, xr_, yr_, zr_, state_,
-                                          SoftState::kScale, dt_, L_);
+    const double u2 = kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, state_, SoftState::kScale,
+                                          dt_, L_, v_offset_);
+    v_offset_ = 0.5 * dt_;
     ++steps_;
-    if (!(d2 <= skin_ * skin_)) {
-      if (!std::isfinite(d2))
-        throw core::RunError("soft engine: a position became NaN or Inf at step " + std::to_string(steps_) +
-                             " (dt = " + num(dt_) + "); the contact is too stiff for the time step or the state blew up");
-      throw core::RunError("soft engine: a particle moved " + num(std::sqrt(d2)) + " > skin " + num(skin_) +
+    // No particle moved farther than travel_ (the sum over steps of the largest |v| dt) since the
+    // last rebuild: the list holds every pair within sigma_ij while 2 travel_ <= skin.
+    if (!std::isfinite(u2))
+      throw core::RunError("soft engine: a velocity became NaN or Inf at step " + std::to_string(steps_) + " (dt = " +
+                           num(dt_) + "); the contact is too stiff for the time step or the state blew up");
+    travel_ += std::sqrt(u2) * dt_;
+    if (!(travel_ <= skin_))
+      throw core::RunError("soft engine: a particle may have moved " + num(travel_) + " > skin " + num(skin_) +
                            " between neighbour-list rebuilds at step " + std::to_string(steps_) +
                            "; raise engine.steps_per_contact or engine.skin");
-    }
-    if (4.0 * d2 > skin_ * skin_) rebuild();
-    forces();
-    kernels::kick(exec_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, dt_, S_, kick_sums_);
+    if (2.0 * travel_ > skin_) rebuild();
+    forces(0.5 * dt_, std::sqrt(u2));
     finalize(dt_);
   }
 
@@ -340,8 +388,8 @@ class SoftEngine final : public SoftEngineBase {
     return std::vector<double>(h.data(), h.data() + h.extent(0));
   }
   std::vector<double> host_kick() const {
-    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), kick_sums_);
-    return std::vector<double>(h.data(), h.data() + h.extent(0));
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), sums_);
+    return std::vector<double>(h.data() + kernels::kinetic_sum_offset(S_), h.data() + h.extent(0));
   }
 
   double total_energy() const {
@@ -381,13 +429,14 @@ class SoftEngine final : public SoftEngineBase {
 
   /// The pair with the largest overlap (host, only on failure).
   void worst_pair(int& pi, int& pj) const {
-    const core::Snapshot s = snapshot();
+    const core::Snapshot s = snapshot();  // original order; the list is in slot order
+    auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id_);
     auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.offsets);
     auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.neighbors);
     double best = -1;
-    for (int i = 0; i < N_; ++i)
-      for (int e = off(i); e < off(i + 1); ++e) {
-        const int j = nb(e);
+    for (int si = 0; si < N_; ++si)
+      for (int e = off(si); e < off(si + 1); ++e) {
+        const int i = hid(si), j = hid(nb(e));
         const double sig = scene_.mixture.sigma_ij(s.species[i], s.species[j]);
         auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
         const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
@@ -488,8 +537,10 @@ class SoftEngine final : public SoftEngineBase {
   double L_ = 0, T0_ = 1, k_ = 0, dt_ = 0, skin_ = 0, cut_min_ = 0, target_overlap_ = 0, nuH_coef_ = 0;
   bool rescale_ = true, elastic_ = false, equilibrated_ = false, equilibrating_ = false;
   std::vector<double> counts_, gamma_cooling_, contacts_at_start_;
-  Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, xr_, yr_, zr_, mass_, state_, contact_sums_, kick_sums_;
-  Kokkos::View<int*, Mem> species_;
+  Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, mass_, state_, sums_;
+  Kokkos::View<int*, Mem> species_, id_;
+  double v_offset_ = 0;
+  double travel_ = 0;    ///< bound on any particle's displacement since the last rebuild  ///< velocity Views hold the full-step velocity minus a v_offset_
   Kokkos::View<double, Mem> max_overlap_;
   kernels::PairTables<Mem> pairs_;
   kernels::CellBins<Mem> bins_;
