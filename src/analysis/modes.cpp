@@ -14,22 +14,27 @@ namespace {
 using core::InputError;
 constexpr double kPi = 3.14159265358979323846264338328;
 
-/// Unweighted least-squares slope of y against x.
-double ols_slope(const std::vector<double>& x, const std::vector<double>& y) {
-  const auto n = static_cast<double>(x.size());
-  double mx = 0, my = 0;
+/// Least-squares line y = a + b x with weights w (empty: unweighted); returns b, sets a.
+double ls_slope(const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& w,
+                double* a = nullptr) {
+  double n = 0, mx = 0, my = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    mx += x[i];
-    my += y[i];
+    const double wi = w.empty() ? 1.0 : w[i];
+    n += wi;
+    mx += wi * x[i];
+    my += wi * y[i];
   }
   mx /= n;
   my /= n;
   double sxx = 0, sxy = 0;
   for (std::size_t i = 0; i < x.size(); ++i) {
-    sxx += (x[i] - mx) * (x[i] - mx);
-    sxy += (x[i] - mx) * (y[i] - my);
+    const double wi = w.empty() ? 1.0 : w[i];
+    sxx += wi * (x[i] - mx) * (x[i] - mx);
+    sxy += wi * (x[i] - mx) * (y[i] - my);
   }
-  return sxx > 0 ? sxy / sxx : 0.0;
+  const double b = sxx > 0 ? sxy / sxx : 0.0;
+  if (a) *a = my - b * mx;
+  return b;
 }
 
 void check(bool ok, const std::string& field, double v, const char* range) {
@@ -75,6 +80,7 @@ RelaxationFit fit_relaxation(const std::vector<ModeSeries>& runs, const ReducedU
   check(st.skip_cpp >= 0, "skip_cpp", st.skip_cpp, ">= 0");
   check(st.max_k_mfp > 0, "max_k_mfp", st.max_k_mfp, "> 0");
   check(st.first_lag >= 0, "first_lag", st.first_lag, ">= 0");
+  check(st.min_lag_tau >= 0 && std::isfinite(st.min_lag_tau), "min_lag_tau", st.min_lag_tau, ">= 0");
   check(st.min_correlation > 0 && st.min_correlation < 1, "min_correlation", st.min_correlation, "in (0, 1)");
   check(st.noise_sigma >= 0, "noise_sigma", st.noise_sigma, ">= 0");
   check(st.min_fit_lags >= 2, "min_fit_lags", st.min_fit_lags, ">= 2");
@@ -177,12 +183,16 @@ RelaxationFit fit_relaxation(const std::vector<ModeSeries>& runs, const ReducedU
       out.c.push_back(c);
       out.c_error.push_back(std::sqrt(var));
       jk_c.push_back(std::move(cj));
-      if (c < st.min_correlation && l >= static_cast<std::size_t>(st.first_lag)) break;
+      if (c < st.min_correlation && l >= static_cast<std::size_t>(st.first_lag) && lag_tau >= st.min_lag_tau) break;
     }
-    // Fit range.
-    std::size_t l_end = static_cast<std::size_t>(st.first_lag);
+    // Fit range: from the first lag >= first_lag whose lag time reaches min_lag_tau (past the kinetic memory),
+    // then while c stays above min_correlation and noise_sigma x its error.
+    std::size_t l_begin = static_cast<std::size_t>(st.first_lag);
+    while (l_begin < out.c.size() && out.lag_tau[l_begin] < st.min_lag_tau) ++l_begin;
+    out.fit_first_lag_tau = l_begin < out.lag_tau.size() ? out.lag_tau[l_begin] : 0.0;
+    std::size_t l_end = l_begin;
     std::size_t nfit = 0;
-    for (std::size_t l = static_cast<std::size_t>(st.first_lag); l < out.c.size(); ++l) {
+    for (std::size_t l = l_begin; l < out.c.size(); ++l) {
       if (!(out.c[l] >= st.min_correlation && out.c[l] >= st.noise_sigma * out.c_error[l])) break;
       l_end = l;
       ++nfit;
@@ -193,22 +203,26 @@ RelaxationFit fit_relaxation(const std::vector<ModeSeries>& runs, const ReducedU
       fit.shells.push_back(std::move(out));
       continue;
     }
-    std::vector<double> x, y;
-    for (std::size_t l = static_cast<std::size_t>(st.first_lag); l <= l_end; ++l) {
+    std::vector<double> x, y, wt;
+    for (std::size_t l = l_begin; l <= l_end; ++l) {
       x.push_back(out.lag_tau[l]);
       y.push_back(std::log(out.c[l]));
+      // weight 1 / var(ln c) = (c / error)^2, the same for the jackknife replicates (lag-to-lag correlations
+      // are ignored: the weights only stop the noisy tail from dominating)
+      if (st.weighted) wt.push_back(out.c_error[l] > 0 ? (out.c[l] / out.c_error[l]) * (out.c[l] / out.c_error[l]) : 0.0);
     }
-    out.rate = ols_slope(x, y);
+    out.fit_last_lag_tau = out.lag_tau[l_end];
+    out.rate = ls_slope(x, y, wt, &out.log_amplitude);
     std::vector<double> rj(B);
     double mean = 0;
     bool ok = true;
     for (std::size_t bl = 0; bl < B; ++bl) {
       std::vector<double> yj;
-      for (std::size_t l = static_cast<std::size_t>(st.first_lag); l <= l_end; ++l) {
+      for (std::size_t l = l_begin; l <= l_end; ++l) {
         if (!(jk_c[l][bl] > 0)) ok = false;
         yj.push_back(std::log(std::max(jk_c[l][bl], 1e-300)));
       }
-      rj[bl] = ols_slope(x, yj);
+      rj[bl] = ls_slope(x, yj, wt);
       mean += rj[bl] / static_cast<double>(B);
     }
     double var = 0;

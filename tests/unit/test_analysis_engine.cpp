@@ -98,14 +98,13 @@ TEST(AnalysisEngine, Soft_StableAt0p6Lvortex) {
 
 TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   if (!full()) GTEST_SKIP() << "set GRANMIX_FULL=1";
-  // 0.8 L_vortex (N ~ 260), 6 x 600 cpp recorded every 0.25 cpp: shell 1 decays at s = zeta0*(1 - 1/0.64),
-  // a correlation time of ~ 25 cpp, so ~ 140 correlation times x 6 series per shell.
-  // Single long runs stall in the event engine (a 258-particle run at tc = 1e-3 stopped near 840 cpp), so
-  // 6 replicates of 600 cpp are pooled.
-  Case c = make_case("event", 0.8, 600);
+  // 0.8 L_vortex (N ~ 260), 40 x 1000 cpp recorded every 0.25 cpp (~15 s): shell 1 decays at
+  // s = zeta0*(1 - 1/0.64), a correlation time of ~ 25 cpp, so ~ 1600 correlation times pooled per shell;
+  // at 6 x 600 cpp the shell-1 rate error was 0.026 (18 %) and only two shells have k l_mfp <= 0.35.
+  Case c = make_case("event", 0.8, 1000);
   c.scene.engine.tc = 1e-3;
   std::vector<ga::ModeSeries> runs;
-  for (std::uint64_t r = 0; r < 6; ++r) runs.push_back(record(c, 11 + r, 0.25));
+  for (std::uint64_t r = 0; r < 40; ++r) runs.push_back(record(c, 11 + r, 0.25));
   ASSERT_GT(runs.front().N, 0);
   const auto u = ga::ReducedUnits::from_theory(c.tp, c.pred);
   const auto fit = ga::fit_relaxation(runs, u, ga::RelaxationSettings{});

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 
 #include "granmix/analysis/modes.hpp"
 #include "granmix/core/rng.hpp"
@@ -52,7 +53,13 @@ TEST(AnalysisModes, OrnsteinUhlenbeckRatesAndPlantedCoefficientsRecovered) {
     r.w_perp = w;
     s.records.push_back(std::move(r));
   }
-  const auto fit = ga::fit_relaxation(s, u, ga::RelaxationSettings{});
+  // A Markov process has no kinetic memory: fit from lag 1 (the defaults skip 2 tau, where the fast shells
+  // of this box have decayed to the noise).
+  ga::RelaxationSettings st;
+  st.min_lag_tau = 0;
+  st.min_correlation = 0.1;
+  st.max_k_mfp = 0.5;
+  const auto fit = ga::fit_relaxation(s, u, st);
   ASSERT_TRUE(fit.valid) << fit.note;
   ASSERT_EQ(fit.shells.size(), 4u);
   for (std::size_t i = 0; i < 4; ++i) {
@@ -69,6 +76,60 @@ TEST(AnalysisModes, OrnsteinUhlenbeckRatesAndPlantedCoefficientsRecovered) {
   EXPECT_NEAR(fit.kc, std::sqrt(2 * zeta / eta), 3 * fit.kc_error);
   EXPECT_NEAR(fit.L_vortex_over_sigma12, Lv, 3 * fit.L_vortex_error);
   EXPECT_EQ(fit.records_used, 20000);
+}
+
+TEST(AnalysisModes, ColoredNoiseShoulderBiasesShortLagFitsAndMinLagTauRemovesIt) {
+  // Each series relaxes at the planted rate s but is driven by noise with memory (correlation rate G = 3 per tau,
+  // a stand-in for the kinetic stress memory of the hard-sphere runs): c(l) = (G e^{s l} + s e^{-G l})/(G + s),
+  // flat at l = 0 and exponential at s only for l >> 1/(G + s). A fit from lag 1 is biased towards slow decay;
+  // the default fit, which starts at 2 tau, recovers s.
+  const double zeta = 0.4, eta = 2.5, G = 3.0;
+  ga::ReducedUnits u;
+  u.sigma12 = 1;
+  u.n_sigma12_cubed = 0.382;
+  u.mean_free_path = 0.05;
+  const double Lv = 5 * std::sqrt(kPi) / (4 * std::sqrt(2.0)) * std::sqrt(eta / zeta) / u.n_sigma12_cubed;
+  const ga::ModeRecorder rec(2, 0.8 * Lv, 1000);
+  ga::ModeSeries s = rec.make_series();
+  const double dtau = 0.1;
+  const std::size_t R = 100000 + 100;
+  std::vector<double> planted;
+  for (int n2 : s.shells) {
+    const double k = u.reduced_k(2 * kPi * std::sqrt(double(n2)) / (0.8 * Lv));
+    planted.push_back(zeta - 0.5 * eta * k * k);
+  }
+  Rng rng(91);
+  const std::size_t Q = 2 * s.vectors.size();
+  std::vector<std::complex<double>> w(Q), xi(Q);
+  const double b = std::exp(-G * dtau);
+  for (std::size_t t = 0; t < R; ++t) {
+    ga::ModeRecord r;
+    r.cpp = 0.2 * static_cast<double>(t);
+    r.tau = dtau * static_cast<double>(t);
+    for (std::size_t q = 0; q < Q; ++q) {
+      const double a = std::exp(planted[static_cast<std::size_t>(s.shell_of_vector[q / 2])] * dtau);
+      xi[q] = b * xi[q] + std::complex<double>(rng.normal(), rng.normal());
+      w[q] = a * w[q] + dtau * xi[q];
+    }
+    r.w_perp.assign(w.begin(), w.end());
+    s.records.push_back(std::move(r));
+  }
+  ga::RelaxationSettings from_lag1;  // the former defaults
+  from_lag1.min_lag_tau = 0;
+  from_lag1.min_correlation = 0.1;
+  const auto biased = ga::fit_relaxation(s, u, from_lag1);
+  const auto fit = ga::fit_relaxation(s, u, ga::RelaxationSettings{});
+  for (std::size_t i = 0; i < 2; ++i) {
+    ASSERT_TRUE(fit.shells[i].used) << fit.shells[i].note;
+    ASSERT_TRUE(biased.shells[i].used) << biased.shells[i].note;
+    EXPECT_NEAR(fit.shells[i].rate, planted[i], 3 * fit.shells[i].rate_error) << "shell " << fit.shells[i].n2;
+    EXPECT_GT(fit.shells[i].log_amplitude, 0.0);  // the line lies above c(0) = 1: the shoulder
+    std::printf("shell %d planted %.4f: from 2 tau %.4f +- %.4f, from lag 1 %.4f +- %.4f\n", fit.shells[i].n2,
+                planted[i], fit.shells[i].rate, fit.shells[i].rate_error, biased.shells[i].rate,
+                biased.shells[i].rate_error);
+  }
+  // The faster shell (c spans only ~3 tau) is biased towards slow decay by many standard errors from lag 1.
+  EXPECT_GT(biased.shells[1].rate - planted[1], 4 * biased.shells[1].rate_error);
 }
 
 TEST(AnalysisModes, ShellsWithLargeKMeanFreePathAreNotFitted) {
