@@ -45,14 +45,17 @@ function(granmix_add_kernel_test name source)
     target_link_libraries(${exe} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
     target_compile_definitions(${exe} PRIVATE GRANMIX_TEST_BACKEND_${backend}=1)
-    # OpenMP tests use both cores: PROCESSORS 2 keeps ctest -j2 from running another test beside
-    # them (two spinning thread teams on two cores slow each other down by an order of magnitude).
-    set(procs 1)
+    # OpenMP tests use both cores and run alone: a spinning thread team beside another test on two
+    # cores is slowed by an order of magnitude. PROCESSORS 2 alone does not stop CMake 3.25's
+    # ctest -j2 from starting a 1-processor test beside it (measured: the soft-vs-event test took
+    # 385 s instead of 52 s), so RUN_SERIAL.
+    set(serial FALSE)
     if(backend STREQUAL "OPENMP")
-      set(procs 2)
+      set(serial TRUE)
     endif()
     gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 PROCESSORS ${procs})
+                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900
+                                    RUN_SERIAL ${serial})
   endforeach()
 endfunction()
 
@@ -65,7 +68,7 @@ function(granmix_add_kokkos_test name source)
   target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 PROCESSORS 2)
+                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 RUN_SERIAL TRUE)
 endfunction()
 
 add_subdirectory(unit)

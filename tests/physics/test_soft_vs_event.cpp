@@ -1,0 +1,88 @@
+// The soft-sphere engine against the event-driven (exact hard-sphere) engine on the same scene and
+// the same seeds (so both start from identical configurations): binary x1 = 0.5, m1/m2 = 4,
+// phi = 0.1, alpha = 0.8, L = 0.8 L_vortex (N = 782), 100 cpp, velocities rescaled.
+// Issue #5: cooling rate per cpp and T1/T2 within 1.5 %, with replicates enough for standard errors
+// below 0.5 %; and the deviation falls as the hardness rises.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "granmix/core/scene.hpp"
+#include "granmix/engine/run.hpp"
+#include "granmix/theory/enskog.hpp"
+
+namespace {
+bool full() {
+  const char* f = std::getenv("GRANMIX_FULL");
+  return f && std::string(f) == "1";
+}
+
+granmix::core::Scene scene(const std::string& kind, double overlap, int replicates) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
+  sc.engine.kind = kind;
+  sc.engine.overlap = overlap;
+  sc.engine.steps_per_contact = 50;
+  sc.run.cpp = 100;
+  sc.run.skip_cpp = 20;
+  sc.run.seed = 101;
+  sc.run.replicates = replicates;
+  sc.analysis.vortex = false;
+  return sc;
+}
+
+struct Figures {
+  granmix::engine::MeanError cooling, ratio;
+};
+
+Figures run(const granmix::core::Scene& sc) {
+  const auto pred = granmix::theory::predict(granmix::theory::MixtureParams::binary(0.5, 4.0, 1.0, 0.1, 0.8));
+  const auto box = granmix::core::box_for_side(sc.mixture, 0.8 * pred.L_vortex_over_sigma12);
+  const auto res = granmix::engine::run_replicates(sc, box);
+  return {res.summary.cooling_rate_per_cpp, res.summary.T1_over_T2};
+}
+
+double rel(const granmix::engine::MeanError& a, const granmix::engine::MeanError& b) { return a.mean / b.mean - 1.0; }
+double rel_err(const granmix::engine::MeanError& a, const granmix::engine::MeanError& b) {
+  return std::hypot(a.stderr_ / a.mean, b.stderr_ / b.mean);
+}
+}  // namespace
+
+TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree) {
+  // CI size: 4 replicates of each engine (~25 s of soft-engine CPU). Per replicate the cooling rate
+  // scatters by ~1.1 % and T1/T2 by ~1.9 %, so at this size the standard error of a difference is
+  // ~0.6 % / ~1 %: the check is |difference| < 1.5 % + 3 standard errors of the difference.
+  // The full size (GRANMIX_FULL=1: 16 replicates, standard errors < 0.5 %) checks 1.5 % strictly.
+  const int R = full() ? 16 : 4;
+  const Figures ev = run(scene("event", 0.01, R));
+  const Figures so = run(scene("soft", 0.01, R));
+  const double dc = rel(so.cooling, ev.cooling), dr = rel(so.ratio, ev.ratio);
+  const double ec = rel_err(so.cooling, ev.cooling), er = rel_err(so.ratio, ev.ratio);
+  std::printf("soft vs event (overlap 0.01, %d replicates): cooling %+.4f +- %.4f, T1/T2 %+.4f +- %.4f\n", R, dc, ec,
+              dr, er);
+  std::printf("  event: cooling %.5f +- %.5f, T1/T2 %.4f +- %.4f\n", ev.cooling.mean, ev.cooling.stderr_, ev.ratio.mean,
+              ev.ratio.stderr_);
+  const double slack_c = full() ? 0.0 : 3.0 * ec, slack_r = full() ? 0.0 : 3.0 * er;
+  if (full()) {
+    EXPECT_LT(ec, 0.005 * std::sqrt(2.0));  // each engine's standard error below 0.5 %
+  }
+  EXPECT_LT(std::abs(dc), 0.015 + slack_c);
+  EXPECT_LT(std::abs(dr), 0.015 + slack_r);
+}
+
+TEST(SoftVsEvent, DeviationFallsWithHardness_Full) {
+  if (!full()) GTEST_SKIP() << "set GRANMIX_FULL=1";
+  // overlap 0.05 (soft) against 0.005 (hard): the cooling-rate deviation from the event engine must
+  // shrink (soft spheres collide for a finite time, which lowers the dissipation per collision and
+  // correlates successive collisions; the bias goes to zero with the overlap).
+  const int R = 16;
+  const Figures ev = run(scene("event", 0.01, R));
+  const Figures soft = run(scene("soft", 0.05, R));
+  const Figures hard = run(scene("soft", 0.005, R));
+  const double ds = std::abs(rel(soft.cooling, ev.cooling)), dh = std::abs(rel(hard.cooling, ev.cooling));
+  std::printf("cooling deviation: overlap 0.05 %.4f, overlap 0.005 %.4f\n", ds, dh);
+  EXPECT_LT(dh, ds);
+}
