@@ -14,8 +14,8 @@ struct Result {
   std::string out;  // stdout and stderr together
 };
 
-Result run(const std::string& args) {
-  const std::string cmd = std::string(GRANMIX_BINARY_DIR) + "/bin/granmix " + args + " 2>&1";
+Result run(const std::string& args, bool with_stderr = true) {
+  const std::string cmd = std::string(GRANMIX_BINARY_DIR) + "/bin/granmix " + args + (with_stderr ? " 2>&1" : " 2>/dev/null");
   FILE* p = popen(cmd.c_str(), "r");
   Result r{-1, ""};
   if (!p) return r;
@@ -263,6 +263,20 @@ TEST(CliRun, SoftEngineJson) {
   for (const char* k : {"particle_steps_per_second", "steps", "max_overlap_over_sigma", "threads", "kokkos_backend",
                         "cooling_rate_per_cpp"})
     EXPECT_TRUE(has_key(r.out, k)) << k << "\n" << r.out;
+}
+
+TEST(CliRun, SoftEngineStdoutIsOnlyJson) {
+  // stdout of --json must be one JSON object and nothing else (Kokkos' OpenMP start-up advice on
+  // stdout once broke this when OMP_PROC_BIND was unset): the test unsets it for the child.
+  unsetenv("OMP_PROC_BIND");
+  unsetenv("OMP_PLACES");
+  const auto r = run("run " + write_scene("run7", kRunScene) +
+                         " --engine soft --set run.cpp=3 --set run.skip_cpp=1 --json --kokkos-threads=1",
+                     /*with_stderr=*/false);
+  ASSERT_EQ(r.status, 0) << r.out;
+  ASSERT_FALSE(r.out.empty());
+  EXPECT_EQ(r.out.front(), '{') << r.out;
+  EXPECT_EQ(r.out[r.out.find_last_not_of(" \n")], '}') << r.out;
 }
 
 TEST(CliModes, RefusesAnUnstableBox) {
