@@ -45,16 +45,18 @@ function(granmix_add_kernel_test name source)
     target_link_libraries(${exe} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
     target_compile_definitions(${exe} PRIVATE GRANMIX_TEST_BACKEND_${backend}=1)
-    # OpenMP tests use both cores and run alone: a spinning thread team beside another test on two
-    # cores is slowed by an order of magnitude. PROCESSORS 2 alone does not stop CMake 3.25's
-    # ctest -j2 from starting a 1-processor test beside it (measured: the soft-vs-event test took
-    # 385 s instead of 52 s), so RUN_SERIAL.
+    # OpenMP tests use both cores and run alone (RUN_SERIAL): a spinning thread team beside another
+    # test on two cores is slowed by an order of magnitude (measured: the soft-vs-event test took
+    # 385 s instead of 52 s). Each PROPERTIES value must be a single list element: gtest_discover_tests
+    # splits "A=1;B=2" into two words and then reads every later pair shifted (TIMEOUT, PROCESSORS and
+    # RUN_SERIAL were silently lost that way), so only OMP_NUM_THREADS is set here and
+    # tests/kernels/kokkos_main.cpp defaults OMP_PROC_BIND.
     set(serial FALSE)
     if(backend STREQUAL "OPENMP")
       set(serial TRUE)
     endif()
     gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900
+                         PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900
                                     RUN_SERIAL ${serial})
   endforeach()
 endfunction()
@@ -68,7 +70,7 @@ function(granmix_add_kokkos_test name source)
   target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false" TIMEOUT 900 RUN_SERIAL TRUE)
+                       PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900 RUN_SERIAL TRUE)
 endfunction()
 
 add_subdirectory(unit)
