@@ -1,2 +1,11 @@
 # Soft-sphere engine throughput driver; the quick ctest runs it tiny so it never rots.
 granmix_add_driver(bench_soft bench_soft.cpp LIBS granmix_soft QUICK --N 2000 --steps 50 --warmup 10 --repeat 1 --kokkos-threads=1)
+# Run time against error of the soft engine (the README's table): a tiny sweep as a quick ctest.
+find_package(Python3 COMPONENTS Interpreter)
+if(Python3_Interpreter_FOUND)
+  add_test(NAME bench.soft_accuracy.quick
+           COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/benchmarks/soft_accuracy.py --cpp 25 --replicates 2
+                   --event-replicates 2 --overlaps 0.05 --steps 20 --threads 1)
+  set_tests_properties(bench.soft_accuracy.quick PROPERTIES LABELS bench TIMEOUT 300
+                       ENVIRONMENT GRANMIX_BUILD=${PROJECT_BINARY_DIR})
+endif()
