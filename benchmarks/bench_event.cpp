@@ -7,6 +7,8 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
+#include <exception>
 #include <fstream>
 #include <string>
 
@@ -24,7 +26,12 @@ long long rss_bytes(const char* key) {
 }
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i][0] == '-' && !(argv[i][1] >= '0' && argv[i][1] <= '9')) {
+      std::printf("usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0]\n");
+      return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
+    }
   const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
   const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
   const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;
@@ -52,4 +59,7 @@ int main(int argc, char** argv) {
   std::printf("engine_bytes_per_particle=%.1f\n", static_cast<double>(e.memory_bytes()) / static_cast<double>(N));
   std::printf("min_gap=%.3g\n", e.min_gap());
   return e.min_gap() < -1e-9 ? 1 : 0;
+} catch (const std::exception& ex) {
+  std::fprintf(stderr, "bench_event: %s\n", ex.what());
+  return 2;
 }

@@ -10,6 +10,7 @@
 #include <iostream>
 #include <optional>
 #include <sstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -289,6 +290,10 @@ int main(int argc, char** argv) {
     return 2;
   } catch (const granmix::core::RunError& e) {
     std::cerr << "granmix: run stopped: " << e.what() << "\n";
+    return 3;
+  } catch (const std::domain_error& e) {
+    // the theory module's numerical failures (e.g. a singular transport system): not bad input, not a bug
+    std::cerr << "granmix: theory unavailable: " << e.what() << "\n";
     return 3;
   } catch (const std::exception& e) {
     std::cerr << "granmix: internal error: " << e.what() << "\n";
