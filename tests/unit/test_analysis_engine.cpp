@@ -4,6 +4,7 @@
 // it needs thousands of cpp.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -49,7 +50,9 @@ Case make_case(const std::string& engine, double L_over_Lv, double cpp) {
 
 /// Run one replicate and record the lowest 4 shells every `every` cpp (no snapshots kept).
 /// Returns nullopt-like empty series (N = 0) when the engine kind is not available in this build.
-ga::ModeSeries record(const Case& c, std::uint64_t seed, double every) {
+/// `zeta_direct` (optional): the run's cooling rate zeta0* = -(d ln T_unscaled / d tau) / 2 (tau = (1/2) int nu_H dt)
+/// measured from 20 cpp to the end, the direct value the relaxation fit's intercept is compared with.
+ga::ModeSeries record(const Case& c, std::uint64_t seed, double every, double* zeta_direct = nullptr) {
   std::unique_ptr<granmix::engine::Engine> e;
   try {
     e = granmix::engine::make_engine(c.scene, c.box, seed);
@@ -58,6 +61,7 @@ ga::ModeSeries record(const Case& c, std::uint64_t seed, double every) {
   }
   const ga::ModeRecorder rec(4, c.box.L, c.box.N);
   ga::ModeSeries s = rec.make_series();
+  double t0 = -1, lnT0 = 0;
   for (double t = 0; t <= c.scene.run.cpp + 1e-9; t += every) {
     try {
       e->advance_to_cpp(t);
@@ -66,6 +70,15 @@ ga::ModeSeries record(const Case& c, std::uint64_t seed, double every) {
                                std::to_string(c.box.N) + ", seed " + std::to_string(seed) + "]");
     }
     s.records.push_back(rec.record(e->snapshot()));
+    if (zeta_direct && t0 < 0 && t >= 20.0 - 1e-9) {
+      const auto o = e->observe();
+      t0 = o.tau;
+      lnT0 = o.lnT_unscaled;
+    }
+  }
+  if (zeta_direct) {
+    const auto o = e->observe();
+    *zeta_direct = -(o.lnT_unscaled - lnT0) / (o.tau - t0) / 2.0;
   }
   return s;
 }
@@ -98,13 +111,22 @@ TEST(AnalysisEngine, Soft_StableAt0p6Lvortex) {
 
 TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   if (!full()) GTEST_SKIP() << "set GRANMIX_FULL=1";
-  // 0.8 L_vortex (N ~ 260), 40 x 1000 cpp recorded every 0.25 cpp (~15 s): shell 1 decays at
-  // s = zeta0*(1 - 1/0.64), a correlation time of ~ 25 cpp, so ~ 1600 correlation times pooled per shell;
-  // at 6 x 600 cpp the shell-1 rate error was 0.026 (18 %) and only two shells have k l_mfp <= 0.35.
+  // 0.8 L_vortex (N ~ 260), R x 1000 cpp recorded every 0.25 cpp (~0.3 s each): shell 1 decays at
+  // s = zeta0*(1 - 1/0.64), a correlation time of ~ 25 cpp. Only two shells have k l_mfp <= 0.35, so the
+  // intercept zeta0* is an extrapolation with about twice the shell-1 error: 40 x 1000 cpp gave
+  // zeta0* = 0.213 +- 0.025 (direct 0.247), too wide for the 3 % check; the error falls as 1/sqrt(R).
+  // GRANMIX_RELAX_RUNS sets R (default 400, ~2 min).
   Case c = make_case("event", 0.8, 1000);
   c.scene.engine.tc = 1e-3;
   std::vector<ga::ModeSeries> runs;
-  for (std::uint64_t r = 0; r < 40; ++r) runs.push_back(record(c, 11 + r, 0.25));
+  double zeta_direct = 0;
+  const char* runs_env = std::getenv("GRANMIX_RELAX_RUNS");
+  const int R = runs_env ? std::max(4, std::atoi(runs_env)) : 400;
+  for (int r = 0; r < R; ++r) {
+    double z = 0;
+    runs.push_back(record(c, 11 + static_cast<std::uint64_t>(r), 0.25, &z));
+    zeta_direct += z / R;
+  }
   ASSERT_GT(runs.front().N, 0);
   const auto u = ga::ReducedUnits::from_theory(c.tp, c.pred);
   const auto fit = ga::fit_relaxation(runs, u, ga::RelaxationSettings{});
@@ -114,8 +136,11 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   std::printf("zeta0* = %.4f +- %.4f (theory %.4f), eta* = %.4f +- %.4f (theory %.4f), L_vortex = %.3f +- %.3f (%.3f)\n",
               fit.zeta0_star, fit.zeta0_error, c.pred.zeta0_star, fit.eta_star, fit.eta_error, c.pred.eta_star,
               fit.L_vortex_over_sigma12, fit.L_vortex_error, c.pred.L_vortex_over_sigma12);
+  std::printf("zeta0* measured directly from the cooling: %.4f\n", zeta_direct);
   ASSERT_TRUE(fit.valid) << fit.note;
-  // The acceptance: within 10 % of the Enskog values (Sonine and finite-k corrections are a few %).
+  // The acceptance: within 10 % of the Enskog values (Sonine and finite-k corrections are a few %),
+  // and the fitted zeta0* within 3 % of the directly measured cooling rate (the same runs).
   EXPECT_NEAR(fit.zeta0_star, c.pred.zeta0_star, 0.1 * c.pred.zeta0_star);
   EXPECT_NEAR(fit.eta_star, c.pred.eta_star, 0.1 * c.pred.eta_star);
+  EXPECT_NEAR(fit.zeta0_star, zeta_direct, 0.03 * zeta_direct);
 }
