@@ -49,7 +49,7 @@ const std::vector<KeyInfo> kKeys = {
     {"engine", "kind", "string", "\"event\" (exact hard spheres) or \"soft\" (Kokkos spring-dashpot); default \"event\""},
     {"engine", "tc", "float", "TC model time in Enskog mean free times, [0, 0.1]; 0 turns it off; default 1e-5"},
     {"engine", "reference", "bool", "event engine: slow exact all-pairs reference mode; default false"},
-    {"engine", "overlap", "float", "soft engine: target overlap delta/sigma12 at sqrt(3T/mu_ij), (0, 0.1]; default 0.01"},
+    {"engine", "overlap", "float", "soft engine: target overlap delta/sigma12 at sqrt(3T/mu_ij), (0, 0.1]; default 0.005"},
     {"engine", "steps_per_contact", "integer", "soft engine: time steps per shortest contact time, [10, 100000]; default 50"},
     {"engine", "skin", "float", "soft engine: Verlet skin in units of the smallest diameter, (0, 2]; default 0.3"},
     {"engine", "overlap_limit", "float", "soft engine: stop when an overlap exceeds this multiple of the target, > 1; default 10"},

@@ -52,17 +52,21 @@ double rel_err(const granmix::engine::MeanError& a, const granmix::engine::MeanE
 }  // namespace
 
 TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree) {
-  // CI size: 4 replicates of each engine (~25 s of soft-engine CPU). Per replicate the cooling rate
+  // At the engine's default hardness (overlap 0.005, 50 steps per contact; README's run-time-against-
+  // error table: there, with 8 soft and 32 event replicates, cooling +0.02 +- 0.38 %, T1/T2 +0.04 +- 0.45 %).
+  // CI size: 4 replicates of each engine (~2.5 min wall on 2 threads, nearly all of it the soft engine). Per replicate the cooling rate
   // scatters by ~1.1 % and T1/T2 by ~1.9 %, so at this size the standard error of a difference is
   // ~0.6 % / ~1 %: the check is |difference| < 1.5 % + 3 standard errors of the difference.
   // The full size (GRANMIX_FULL=1: 16 replicates, standard errors < 0.5 %) checks 1.5 % strictly.
   const int R = full() ? 16 : 4;
-  const Figures ev = run(scene("event", 0.01, R));
-  const Figures so = run(scene("soft", 0.01, R));
+  const double overlap = granmix::core::EngineSettings{}.overlap;
+  ASSERT_EQ(overlap, 0.005);  // the default this comment and the README's table describe
+  const Figures ev = run(scene("event", overlap, R));
+  const Figures so = run(scene("soft", overlap, R));
   const double dc = rel(so.cooling, ev.cooling), dr = rel(so.ratio, ev.ratio);
   const double ec = rel_err(so.cooling, ev.cooling), er = rel_err(so.ratio, ev.ratio);
-  std::printf("soft vs event (overlap 0.01, %d replicates): cooling %+.4f +- %.4f, T1/T2 %+.4f +- %.4f\n", R, dc, ec,
-              dr, er);
+  std::printf("soft vs event (overlap %g, %d replicates): cooling %+.4f +- %.4f, T1/T2 %+.4f +- %.4f\n", overlap, R,
+              dc, ec, dr, er);
   std::printf("  event: cooling %.5f +- %.5f, T1/T2 %.4f +- %.4f\n", ev.cooling.mean, ev.cooling.stderr_, ev.ratio.mean,
               ev.ratio.stderr_);
   const double slack_c = full() ? 0.0 : 3.0 * ec, slack_r = full() ? 0.0 : 3.0 * er;
