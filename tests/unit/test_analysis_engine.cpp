@@ -115,7 +115,10 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   // s = zeta0*(1 - 1/0.64), a correlation time of ~ 25 cpp. Only two shells have k l_mfp <= 0.35, so the
   // intercept zeta0* is an extrapolation with about twice the shell-1 error: 40 x 1000 cpp gave
   // zeta0* = 0.213 +- 0.025 (direct 0.247), too wide for the 3 % check; the error falls as 1/sqrt(R).
-  // GRANMIX_RELAX_RUNS sets R (default 400, ~2 min).
+  // GRANMIX_RELAX_RUNS sets R (default 400, ~2-4 min). Measured at 400 runs: fit zeta0* = 0.2188 +- 0.0071,
+  // eta* = 1.832 +- 0.026, direct zeta0* = 0.2468: shells 2 and 3 follow zeta0*(direct) - eta*(Enskog) k^2/2
+  // within 1 sigma, shell 1 decays 9 % faster (-0.1811 +- 0.0026 against -0.1655), so this test fails: an open
+  // physics question (issue #6), not a tolerance to widen.
   Case c = make_case("event", 0.8, 1000);
   c.scene.engine.tc = 1e-3;
   std::vector<ga::ModeSeries> runs;
