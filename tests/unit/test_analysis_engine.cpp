@@ -118,8 +118,11 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   // GRANMIX_RELAX_RUNS sets R (default 400, ~2-4 min). Measured at 400 runs: fit zeta0* = 0.2188 +- 0.0071,
   // eta* = 1.832 +- 0.026, direct zeta0* = 0.2468: shells 2 and 3 follow zeta0*(direct) - eta*(Enskog) k^2/2
   // within 1 sigma, shell 1 decays 9 % faster (-0.1811 +- 0.0026 against -0.1655), so this test fails: an open
-  // physics question (issue #6), not a tolerance to widen.
-  Case c = make_case("event", 0.8, 1000);
+  // physics question (issue #6), not a tolerance to widen. GRANMIX_RELAX_L=0.6 (400 runs): direct zeta0* = 0.2536,
+  // shell 1 (k_red = 0.881) -0.4546 +- 0.0079 against -0.4787 from the direct zeta0* (3 sigma slower), and only one
+  // shell with k l_mfp <= 0.35, so no fit.
+  const char* l_env = std::getenv("GRANMIX_RELAX_L");  // L / L_vortex, for probing the box-size dependence
+  Case c = make_case("event", l_env ? std::atof(l_env) : 0.8, 1000);
   c.scene.engine.tc = 1e-3;
   std::vector<ga::ModeSeries> runs;
   double zeta_direct = 0;
