@@ -202,6 +202,37 @@ ThermalState thermal_state(const ParticlesView& p) {
   return t;
 }
 
+ThermalState thermal_state_from_sums(const std::vector<double>& mass, const std::vector<std::int64_t>& N_i,
+                                     const std::vector<double>& mv2, const std::vector<std::array<double, 3>>& mv) {
+  const std::size_t S = mass.size();
+  if (S == 0 || N_i.size() != S || mv2.size() != S || mv.size() != S)
+    throw InputError("thermal_state_from_sums: mass, N_i, mv2 and mv must all have size s >= 1");
+  ThermalState t;
+  t.N_i = N_i;
+  t.T_i.assign(S, 0.0);
+  double M = 0, P[3] = {0, 0, 0};
+  std::int64_t N = 0;
+  for (std::size_t i = 0; i < S; ++i) {
+    if (!(mass[i] > 0)) throw InputError("thermal_state_from_sums: mass[" + std::to_string(i) + "] must be > 0");
+    N += N_i[i];
+    M += static_cast<double>(N_i[i]) * mass[i];
+    for (std::size_t a = 0; a < 3; ++a) P[a] += mv[i][a];
+  }
+  if (N < 1) throw InputError("thermal_state_from_sums: no particle");
+  for (std::size_t a = 0; a < 3; ++a) t.V[a] = P[a] / M;
+  const double V2 = t.V[0] * t.V[0] + t.V[1] * t.V[1] + t.V[2] * t.V[2];
+  for (std::size_t i = 0; i < S; ++i) {
+    if (N_i[i] == 0) continue;
+    const double Ni = static_cast<double>(N_i[i]);
+    // sum_j m |v_j - V|^2 over species i
+    const double q = mv2[i] - 2.0 * (t.V[0] * mv[i][0] + t.V[1] * mv[i][1] + t.V[2] * mv[i][2]) + Ni * mass[i] * V2;
+    t.T_i[i] = q / (3.0 * Ni);
+    t.T += Ni / static_cast<double>(N) * t.T_i[i];
+    t.norm += Ni * mass[i] * t.T_i[i];
+  }
+  return t;
+}
+
 std::vector<int> lowest_shells(int count) {
   if (count < 1) throw InputError("shells = " + std::to_string(count) + ", need >= 1");
   std::vector<int> out;
@@ -368,20 +399,30 @@ ModeRecord ModeRecorder::record(const ParticlesView& p) const {
                      ") differ from the recorder's (L = " + std::to_string(proto_.L) +
                      ", N = " + std::to_string(proto_.N) + ")");
   const ThermalState th = thermal_state(p);
-  const auto modes = exact_modes(p, proto_.vectors);
+  return record(exact_modes(p, proto_.vectors), th.T, th.norm, p.time, p.cpp, p.tau);
+}
+
+ModeRecord ModeRecorder::record(const std::vector<FourierMode>& modes, double T, double norm_in, double time,
+                                double cpp, double tau) const {
+  if (modes.size() != proto_.vectors.size())
+    throw InputError("ModeRecorder: " + std::to_string(modes.size()) + " modes given for " +
+                     std::to_string(proto_.vectors.size()) + " wave vectors");
+  for (std::size_t v = 0; v < modes.size(); ++v)
+    if (!(modes[v].n == proto_.vectors[v]))
+      throw InputError("ModeRecorder: mode " + std::to_string(v) + " is not at the recorder's wave vector");
   ModeRecord r;
-  r.time = p.time;
-  r.cpp = p.cpp;
-  r.tau = p.tau;
-  r.T = th.T;
-  r.norm = th.norm;
+  r.time = time;
+  r.cpp = cpp;
+  r.tau = tau;
+  r.T = T;
+  r.norm = norm_in;
   const std::size_t ns = proto_.shells.size();
   r.E_perp.assign(ns, 0.0);
   r.E_par.assign(ns, 0.0);
   r.E_density.assign(ns, 0.0);
   std::vector<int> cnt(ns, 0);
   r.w_perp.resize(2 * modes.size());
-  const double norm = th.norm > 0 ? th.norm : 1.0;
+  const double norm = norm_in > 0 ? norm_in : 1.0;
   const double inv_sqrt = 1.0 / std::sqrt(norm);
   for (std::size_t v = 0; v < modes.size(); ++v) {
     const auto i = static_cast<std::size_t>(proto_.shell_of_vector[v]);
@@ -391,7 +432,7 @@ ModeRecord ModeRecorder::record(const ParticlesView& p) const {
     r.w_perp[2 * v + 1] = w[1] * inv_sqrt;
     r.E_perp[i] += (std::norm(w[0]) + std::norm(w[1])) / (2.0 * norm);
     r.E_par[i] += std::norm(l) / norm;
-    r.E_density[i] += std::norm(modes[v].density) / static_cast<double>(p.N);
+    r.E_density[i] += std::norm(modes[v].density) / static_cast<double>(proto_.N);
     ++cnt[i];
   }
   for (std::size_t i = 0; i < ns; ++i) {

@@ -69,6 +69,13 @@ struct ThermalState {
 };
 /// Partial temperatures and the spectrum normalisation of a particle set.
 ThermalState thermal_state(const ParticlesView& p);
+/// The same from per-species sums (as an engine reduces them on its device): for species s, N_i[s]
+/// particles, mv2[s] = sum m_s |v|^2 and mv[s] = sum m_s v (3 components); mass[s] > 0. Uses
+/// sum m |v - V|^2 = sum m |v|^2 - 2 V.sum m v + N_s m_s |V|^2 (one pass; the cancellation costs about
+/// eps |V|^2 / <|v - V|^2> relative, negligible for a gas at rest on average).
+/// Throws core::InputError for mismatched sizes, no particle, or a mass <= 0.
+ThermalState thermal_state_from_sums(const std::vector<double>& mass, const std::vector<std::int64_t>& N_i,
+                                     const std::vector<double>& mv2, const std::vector<std::array<double, 3>>& mv);
 
 /// An integer wave vector nvec; k = 2 pi nvec / L.
 struct WaveVector {
@@ -200,6 +207,16 @@ class ModeRecorder {
   /// L or N differs from the recorder's.
   ModeRecord record(const ParticlesView& p) const;
   ModeRecord record(const core::Snapshot& s) const { return record(ParticlesView::of(s)); }
+  /// The record from modes computed elsewhere (an engine's on-device sums): `modes` at this recorder's
+  /// vectors(), in that order (exact_modes(p, vectors()) on the host route); T and norm as in ThermalState;
+  /// clocks copied into the record. The post-processing is the one record(ParticlesView) uses.
+  /// Throws core::InputError when `modes` does not match vectors().
+  ModeRecord record(const std::vector<FourierMode>& modes, double T, double norm, double time, double cpp,
+                    double tau) const;
+  /// The half-space wave vectors of all shells, shell by shell (as in make_series()).
+  const std::vector<WaveVector>& vectors() const { return proto_.vectors; }
+  double L() const { return proto_.L; }
+  std::int64_t N() const { return proto_.N; }
 
  private:
   ModeSeries proto_;
