@@ -1,2 +1,3 @@
 granmix_add_kernel_test(test_kernel_reductions test_reductions.cpp granmix_kernels)
 granmix_add_kernel_test(test_soft_kernels test_neighbor_contact.cpp granmix_soft)
+granmix_add_kernel_test(test_kernel_modes test_modes.cpp granmix_kernels granmix_analysis)
