@@ -142,6 +142,13 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
   }
   auto record_all = [&](bool s_due, bool m_due, bool p_due) {
     if (s_due) r.series.push_back(e->observe());
+    // Soft engines sum the modes on the device: a host snapshot only when one is to be kept.
+    if (m_due && !p_due) {
+      if (auto rec = soft_mode_record(*e, *recorder)) {
+        r.modes.records.push_back(std::move(*rec));
+        return;
+      }
+    }
     if (m_due || p_due) {
       const core::Snapshot sn = e->snapshot();
       if (m_due) r.modes.records.push_back(recorder->record(sn));

@@ -15,4 +15,10 @@ SoftStats soft_stats(const Engine& e) {
   return s->stats();
 }
 
+std::optional<analysis::ModeRecord> soft_mode_record(const Engine& e, const analysis::ModeRecorder& recorder) {
+  const auto* s = dynamic_cast<const SoftEngineBase*>(&e);
+  if (!s) return std::nullopt;
+  return s->mode_record(recorder);
+}
+
 }  // namespace granmix::engine

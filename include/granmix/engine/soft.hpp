@@ -4,6 +4,9 @@
 /// (kernels::Runtime) before a soft engine is made and finalised only after it is destroyed.
 #include <cstdint>
 #include <memory>
+#include <optional>
+
+#include "granmix/analysis/spectra.hpp"
 
 #include "granmix/core/mixture.hpp"
 #include "granmix/core/scene.hpp"
@@ -29,5 +32,10 @@ struct SoftStats {
   std::uint64_t list_builds = 0;
 };
 SoftStats soft_stats(const Engine& e);
+
+/// The mode record of a soft engine's current state from its on-device sums (no snapshot; equal to
+/// recorder.record(e.snapshot()) up to round-off); nullopt for an engine not made by
+/// make_soft_engine. Throws core::InputError when the recorder's L or N differs from the engine's.
+std::optional<analysis::ModeRecord> soft_mode_record(const Engine& e, const analysis::ModeRecorder& recorder);
 
 }  // namespace granmix::engine

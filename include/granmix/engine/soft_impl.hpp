@@ -24,6 +24,7 @@
 #include <string>
 #include <vector>
 
+#include "granmix/analysis/spectra.hpp"
 #include "granmix/core/error.hpp"
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/engine.hpp"
@@ -31,6 +32,7 @@
 #include "granmix/physics/spring_dashpot.hpp"
 #include "kernels/contact.hpp"
 #include "kernels/integrate.hpp"
+#include "kernels/modes.hpp"
 #include "kernels/neighbor.hpp"
 
 namespace granmix::engine {
@@ -43,6 +45,8 @@ struct SoftState {
 class SoftEngineBase : public Engine {
  public:
   virtual SoftStats stats() const = 0;
+  /// The mode record of the current state from on-device sums (see SoftEngine::mode_record).
+  virtual analysis::ModeRecord mode_record(const analysis::ModeRecorder& recorder) const = 0;
 };
 
 template <class ExecSpace>
@@ -153,6 +157,57 @@ class SoftEngine final : public SoftEngineBase {
     st.backend = ExecSpace::name();
     st.list_builds = builds_;
     return st;
+  }
+
+  /// The record of the lowest-shell modes of the current state, summed on the device
+  /// (kernels/modes.hpp) with the full-step velocities snapshot() reports (v + a v_offset_), so it
+  /// equals recorder.record(snapshot()) up to round-off, without a snapshot: the host reads
+  /// 8 doubles per wave vector, 5 per species and the clocks. The recorder's vectors are copied to
+  /// the device on the first call (and again only when another recorder's vectors differ).
+  /// Throws core::InputError when the recorder's L or N differs from the engine's.
+  analysis::ModeRecord mode_record(const analysis::ModeRecorder& recorder) const override {
+    if (recorder.L() != L_ || recorder.N() != static_cast<std::int64_t>(N_))
+      throw core::InputError("soft engine: the mode recorder (L = " + num(recorder.L()) + ", N = " +
+                             std::to_string(recorder.N()) + ") differs from the engine's (L = " + num(L_) +
+                             ", N = " + std::to_string(N_) + ")");
+    const auto& vecs = recorder.vectors();
+    const int nv = static_cast<int>(vecs.size());
+    if (!(vecs == mode_vectors_host_) || mode_sums_.extent(0) == 0) {
+      std::vector<int> flat(3 * vecs.size());
+      for (std::size_t v = 0; v < vecs.size(); ++v) {
+        flat[3 * v] = vecs[v].nx;
+        flat[3 * v + 1] = vecs[v].ny;
+        flat[3 * v + 2] = vecs[v].nz;
+      }
+      mode_vectors_ = kernels::make_mode_vectors<Mem>(flat.data(), nv);
+      mode_vectors_host_ = vecs;
+      mode_sums_ = Vec("granmix::soft::mode_sums", kernels::mode_sum_count(nv, S_));
+    }
+    kernels::mode_sums(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, v_offset_, species_, mass_, L_, mode_vectors_,
+                       mode_sums_);
+    exec_.fence();  // the host reads the sums next
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), mode_sums_);
+    std::vector<analysis::FourierMode> modes(vecs.size());
+    for (int v = 0; v < nv; ++v) {
+      auto& md = modes[static_cast<std::size_t>(v)];
+      md.n = vecs[static_cast<std::size_t>(v)];
+      md.p = {analysis::Complex(h(8 * v), h(8 * v + 1)), analysis::Complex(h(8 * v + 2), h(8 * v + 3)),
+              analysis::Complex(h(8 * v + 4), h(8 * v + 5))};
+      md.density = analysis::Complex(h(8 * v + 6), h(8 * v + 7));
+    }
+    const unsigned t0 = kernels::mode_thermal_offset(nv);
+    std::vector<std::int64_t> Ni(static_cast<std::size_t>(S_));
+    std::vector<double> mv2(static_cast<std::size_t>(S_));
+    std::vector<std::array<double, 3>> mv(static_cast<std::size_t>(S_));
+    for (int sp = 0; sp < S_; ++sp) {
+      const unsigned b = t0 + 5u * static_cast<unsigned>(sp);
+      Ni[static_cast<std::size_t>(sp)] = static_cast<std::int64_t>(h(b) + 0.5);
+      mv2[static_cast<std::size_t>(sp)] = h(b + 1);
+      mv[static_cast<std::size_t>(sp)] = {h(b + 2), h(b + 3), h(b + 4)};
+    }
+    const auto th = analysis::thermal_state_from_sums(scene_.mixture.mass, Ni, mv2, mv);
+    const auto st = host_state();
+    return recorder.record(modes, th.T, th.norm, st[SoftState::kTime], cpp_now(), st[SoftState::kTau]);
   }
 
   double dt() const { return dt_; }
@@ -542,6 +597,10 @@ class SoftEngine final : public SoftEngineBase {
   double v_offset_ = 0;
   double travel_ = 0;    ///< bound on any particle's displacement since the last rebuild  ///< velocity Views hold the full-step velocity minus a v_offset_
   Kokkos::View<double, Mem> max_overlap_;
+  // mode_record's device vectors and sums (made on first use; mode_record is const).
+  mutable kernels::ModeVectors<Mem> mode_vectors_;
+  mutable std::vector<analysis::WaveVector> mode_vectors_host_;
+  mutable Vec mode_sums_;
   kernels::PairTables<Mem> pairs_;
   kernels::CellBins<Mem> bins_;
   kernels::NeighborList<Mem> list_;
