@@ -2,12 +2,16 @@
 // Scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
 // Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
+//                   [--shells 4] [--mode-calls 20]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
 // equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
 // the part above the RSS the process had before the engine was made, which at small N is mostly
 // the libraries and the Kokkos runtime). "cpu_per_thread" divides by the CPU time the process
 // used instead of the wall time: a figure less distorted when other jobs share the cores.
+// Also the time of one mode record of the `shells` lowest shells (analysis.shells) from the on-device
+// sums (SoftEngine::mode_record, fenced, host copy of the sums included; median of --mode-calls) and, for
+// comparison, through a host snapshot (ModeRecorder::record(snapshot())).
 #include <time.h>
 
 #include <Kokkos_Core.hpp>
@@ -42,7 +46,7 @@ int main(int argc, char** argv) {
   Kokkos::initialize(argc, argv);
   int rc = 0;
   {
-    long N = 32768, steps = 2000, warmup = 200, repeat = 3;
+    long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
     double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
     for (int i = 1; i + 1 < argc; ++i) {
       if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
@@ -51,6 +55,8 @@ int main(int argc, char** argv) {
       else if (!std::strcmp(argv[i], "--warmup")) warmup = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--skin")) skin = std::atof(argv[++i]);
+      else if (!std::strcmp(argv[i], "--shells")) shells = std::atol(argv[++i]);
+      else if (!std::strcmp(argv[i], "--mode-calls")) mode_calls = std::max(1L, std::atol(argv[++i]));
     }
     granmix::core::Scene sc;
     sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, size_ratio, 0.2, 0.9, 0.9, 0.9);
@@ -77,6 +83,23 @@ int main(int argc, char** argv) {
       rates.push_back(static_cast<double>(N) * steps / s);
       coll_rates.push_back((c1 - c0) * 0.5 * N / s);
     }
+    // One mode record: device sums against the host snapshot route.
+    const granmix::analysis::ModeRecorder recorder(static_cast<int>(shells), box.L, box.N);
+    auto median_seconds = [&](auto&& f) {
+      std::vector<double> t;
+      for (long c = 0; c < mode_calls; ++c) {
+        Kokkos::fence();
+        const auto a = std::chrono::steady_clock::now();
+        f();
+        Kokkos::fence();
+        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+      }
+      std::sort(t.begin(), t.end());
+      return t[t.size() / 2];
+    };
+    double sink = 0;
+    const double t_dev = median_seconds([&] { sink += e.mode_record(recorder).E_perp[0]; });
+    const double t_snap = median_seconds([&] { sink += recorder.record(e.snapshot()).E_perp[0]; });
     std::sort(rates.begin(), rates.end());
     std::sort(coll_rates.begin(), coll_rates.end());
     std::sort(cpu_rates.begin(), cpu_rates.end());
@@ -86,10 +109,13 @@ int main(int argc, char** argv) {
         "{\"bench\": \"soft\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, \"steps\": %ld, "
         "\"repeat\": %ld, \"particle_steps_per_second\": %.4g, \"per_thread\": %.4g, \"min\": %.4g, \"max\": %.4g, "
         "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, "
-        "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f}\n",
+        "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f, \"mode_shells\": %ld, "
+        "\"mode_vectors\": %zu, \"mode_record_device_seconds\": %.4g, \"mode_record_snapshot_seconds\": %.4g, "
+        "\"check\": %.3g}\n",
         N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
         cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds),
-        static_cast<double>(peak_rss_bytes()) / N, static_cast<double>(peak_rss_bytes() - rss_before) / N);
+        static_cast<double>(peak_rss_bytes()) / N, static_cast<double>(peak_rss_bytes() - rss_before) / N, shells,
+        recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
   }
   Kokkos::finalize();
   return rc;
