@@ -216,4 +216,29 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, sums);
 }
 
+/// Smallest r_ij - sigma_ij (length) over the pairs of the neighbour list (+1e300 if it is
+/// empty): negative while two particles overlap.
+template <class ExecSpace, class PosView, class SpeciesView, class SigmaView, class MemSpace>
+double min_contact_gap(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
+                       const SpeciesView& species, const SigmaView& sigma, const NeighborList<MemSpace>& list,
+                       double L) {
+  const auto off = list.offsets;
+  const auto nb = list.neighbors;
+  const double invL = 1.0 / L;
+  double g = 1e300;
+  Kokkos::parallel_reduce(
+      "granmix::soft::min_gap", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(x.extent(0))),
+      KOKKOS_LAMBDA(const int i, double& m) {
+        for (int e = off(i); e < off(i + 1); ++e) {
+          const int j = nb(e);
+          const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
+                       rz = min_image(z(i) - z(j), L, invL);
+          const double gap = sqrt(rx * rx + ry * ry + rz * rz) - sigma(species(i), species(j));
+          m = gap < m ? gap : m;
+        }
+      },
+      Kokkos::Min<double>(g));
+  return g;
+}
+
 }  // namespace granmix::kernels

@@ -2,7 +2,9 @@
 /// \file soft_impl.hpp
 /// The soft-sphere engine as a class template on the Kokkos execution space (instantiated for
 /// the default space by make_soft_engine, and for each enabled backend by the tests). Host
-/// orchestration only: every loop over particles is a kernel of kernels/.
+/// orchestration only: every loop over particles is a kernel of kernels/. No KOKKOS_LAMBDA in
+/// this class: nvcc refuses an extended lambda in a private member function, and one in a member
+/// function may capture `this` (a host pointer on the device); kernels are free functions.
 ///
 /// Step: kick_drift (the previous step's second half-kick, the rescaling factor of the last step,
 /// this step's first half-kick and the drift, in one pass) -> neighbour list rebuilt when a
@@ -34,13 +36,12 @@
 #include "kernels/integrate.hpp"
 #include "kernels/modes.hpp"
 #include "kernels/neighbor.hpp"
+#include "kernels/step_state.hpp"
 
 namespace granmix::engine {
 
-/// State View layout (device doubles).
-struct SoftState {
-  enum : int { kScale = 0, kLnRatio, kTimeUnscaled, kTau, kTime, kEnergyElastic, kVirial, kT, kContacts };
-};
+/// State View layout (device doubles): kernels/step_state.hpp.
+using SoftState = kernels::SoftState;
 
 class SoftEngineBase : public Engine {
  public:
@@ -388,34 +389,8 @@ class SoftEngine final : public SoftEngineBase {
 
   /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
   void finalize(double dt) {
-    auto state = state_;
-    auto cs = sums_;
-    auto ks = Kokkos::subview(sums_, Kokkos::make_pair(static_cast<int>(kernels::kinetic_sum_offset(S_)),
-                                                     static_cast<int>(kernels::contact_sum_count(S_))));
-    const int S = S_;
-    const double N = N_, T0 = T0_, coef = nuH_coef_;
-    const bool rescale = rescale_ && !equilibrating_;
-    Kokkos::parallel_for(
-        "granmix::soft::finalize", Kokkos::RangePolicy<ExecSpace>(exec_, 0, 1), KOKKOS_LAMBDA(const int) {
-          double ke = 0;
-          for (int s = 0; s < S; ++s) ke += ks(s);
-          const double T = ke / (3.0 * N);
-          state(SoftState::kT) = T;
-          if (dt > 0) {
-            for (int p = 0; p < S * S; ++p) state(SoftState::kContacts + p) += cs(p);
-            state(SoftState::kVirial) += cs(S * S + 1) * dt;
-            state(SoftState::kTau) += 0.5 * coef * sqrt(T) * dt;
-            state(SoftState::kTimeUnscaled) += dt * exp(-0.5 * state(SoftState::kLnRatio));
-            state(SoftState::kTime) += dt;
-          }
-          state(SoftState::kEnergyElastic) = cs(S * S);
-          if (rescale && T > 0) {
-            state(SoftState::kScale) = sqrt(T0 / T);
-            state(SoftState::kLnRatio) += log(T / T0);
-          } else {
-            state(SoftState::kScale) = 1.0;
-          }
-        });
+    kernels::finalize_step(exec_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt,
+                           rescale_ && !equilibrating_);
   }
 
   void step() {
@@ -505,26 +480,7 @@ class SoftEngine final : public SoftEngineBase {
   }
 
   double min_gap() const {
-    auto off = list_.offsets;
-    auto nb = list_.neighbors;
-    auto x = x_, y = y_, z = z_;
-    auto sp = species_;
-    auto sig = pairs_.sigma;
-    const double L = L_, invL = 1.0 / L_;
-    double g = 1e300;
-    Kokkos::parallel_reduce(
-        "granmix::soft::min_gap", Kokkos::RangePolicy<ExecSpace>(exec_, 0, N_),
-        KOKKOS_LAMBDA(const int i, double& m) {
-          for (int e = off(i); e < off(i + 1); ++e) {
-            const int j = nb(e);
-            const double rx = kernels::min_image(x(i) - x(j), L, invL), ry = kernels::min_image(y(i) - y(j), L, invL),
-                         rz = kernels::min_image(z(i) - z(j), L, invL);
-            const double gap = sqrt(rx * rx + ry * ry + rz * rz) - sig(sp(i), sp(j));
-            m = gap < m ? gap : m;
-          }
-        },
-        Kokkos::Min<double>(g));
-    return g;
+    return kernels::min_contact_gap(exec_, x_, y_, z_, species_, pairs_.sigma, list_, L_);
   }
 
   double cpp_now() const {

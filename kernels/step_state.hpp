@@ -1,0 +1,52 @@
+#pragma once
+/// \file step_state.hpp
+/// The soft-sphere engine's on-device state (contacts, clocks, rescaling factor) and the
+/// one-thread kernel that updates it at the end of every step, so the host reads nothing per step
+/// but the displacement bound. A free function, not a member of the engine: CUDA forbids an
+/// extended __host__ __device__ lambda inside a private member function, and a lambda in a member
+/// function could capture `this`.
+#include <Kokkos_Core.hpp>
+
+#include "kernels/contact.hpp"
+
+namespace granmix::kernels {
+
+/// Layout of the state View (device doubles); kContacts is followed by S*S contact counters.
+struct SoftState {
+  enum : int { kScale = 0, kLnRatio, kTimeUnscaled, kTau, kTime, kEnergyElastic, kVirial, kT, kContacts };
+};
+
+/// One-thread device kernel at the end of a step: the mixture temperature T from the kinetic sums
+/// of `sums` (contact_forces' layout, S species, N particles); for dt > 0 it accumulates the new
+/// contacts, the virial, tau (nu_H = nuH_coef sqrt(T), d tau = nu_H dt / 2), the unscaled and the
+/// scaled time; it stores the elastic energy and, with `rescale` and T > 0, the next rescaling
+/// factor sqrt(T0/T) (and ln(T/T0) into kLnRatio), 1 otherwise.
+template <class ExecSpace, class MemSpace>
+void finalize_step(const ExecSpace& exec, const Kokkos::View<double*, MemSpace>& state,
+                   const Kokkos::View<double*, MemSpace>& sums, int S, double N, double T0, double nuH_coef,
+                   double dt, bool rescale) {
+  const int ko = static_cast<int>(kinetic_sum_offset(S));
+  Kokkos::parallel_for(
+      "granmix::soft::finalize", Kokkos::RangePolicy<ExecSpace>(exec, 0, 1), KOKKOS_LAMBDA(const int) {
+        double ke = 0;
+        for (int s = 0; s < S; ++s) ke += sums(ko + s);
+        const double T = ke / (3.0 * N);
+        state(SoftState::kT) = T;
+        if (dt > 0) {
+          for (int p = 0; p < S * S; ++p) state(SoftState::kContacts + p) += sums(p);
+          state(SoftState::kVirial) += sums(S * S + 1) * dt;
+          state(SoftState::kTau) += 0.5 * nuH_coef * sqrt(T) * dt;
+          state(SoftState::kTimeUnscaled) += dt * exp(-0.5 * state(SoftState::kLnRatio));
+          state(SoftState::kTime) += dt;
+        }
+        state(SoftState::kEnergyElastic) = sums(S * S);
+        if (rescale && T > 0) {
+          state(SoftState::kScale) = sqrt(T0 / T);
+          state(SoftState::kLnRatio) += log(T / T0);
+        } else {
+          state(SoftState::kScale) = 1.0;
+        }
+      });
+}
+
+}  // namespace granmix::kernels
