@@ -27,6 +27,11 @@ function(granmix_add_unit_test name source)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
+# main() of every Kokkos test executable (tests/kernels/kokkos_main.cpp), compiled once for all of
+# them (with a CUDA Kokkos, by nvcc: half a minute a copy).
+add_library(granmix_kokkos_main OBJECT ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
+target_link_libraries(granmix_kokkos_main PUBLIC Kokkos::kokkos GTest::gtest PRIVATE granmix_warnings)
+
 # A kernel test: one executable per enabled Kokkos backend (the Cabana pattern). The source
 # uses `TestExecSpace`, defined from GRANMIX_TEST_BACKEND; OpenMP runs with 2 threads.
 # Usage: granmix_add_kernel_test(name source lib...)
@@ -41,8 +46,8 @@ function(granmix_add_kernel_test name source)
     string(TOLOWER ${backend} lower)
     set(exe ${name}_${lower})
     granmix_find_test_source(src ${source})
-    add_executable(${exe} ${src} ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
-    target_link_libraries(${exe} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
+    add_executable(${exe} ${src})
+    target_link_libraries(${exe} PRIVATE ${ARGN} granmix_kokkos_main Kokkos::kokkos GTest::gtest granmix_warnings)
     target_include_directories(${exe} PRIVATE ${PROJECT_SOURCE_DIR}/tests/kernels)
     target_compile_definitions(${exe} PRIVATE GRANMIX_TEST_BACKEND_${backend}=1)
     # OpenMP tests use both cores and run alone (RUN_SERIAL): a spinning thread team beside another
@@ -65,8 +70,8 @@ endfunction()
 # engine-level tests through the run driver). Usage: granmix_add_kokkos_test(name source lib...)
 function(granmix_add_kokkos_test name source)
   granmix_find_test_source(src ${source})
-  add_executable(${name} ${src} ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
-  target_link_libraries(${name} PRIVATE ${ARGN} Kokkos::kokkos GTest::gtest granmix_warnings)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE ${ARGN} granmix_kokkos_main Kokkos::kokkos GTest::gtest granmix_warnings)
   target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
