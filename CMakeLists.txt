@@ -29,10 +29,16 @@ add_library(granmix_warnings INTERFACE)
 target_compile_options(granmix_warnings INTERFACE
   $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang>:-Wall -Wextra>)
 
-# The version string, compiled into the CLI.
+# The headers, and the generated ones: granmix/version.hpp (the version string, compiled into the
+# CLI and the HDF5 files) and granmix_test_paths.hpp (source and build folders, for tests and
+# benchmarks). Generated headers, not quoted -D definitions: with a CUDA Kokkos, Kokkos' compiler
+# launcher `eval`s the command lines of the targets it leaves to the host compiler, and a quoted
+# -D value loses its quotes there (h5.cpp then fails: "too many decimal points in number").
+configure_file(include/granmix/version.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/include/granmix/version.hpp @ONLY)
+configure_file(tests/test_paths.hpp.in ${CMAKE_CURRENT_BINARY_DIR}/generated/granmix_test_paths.hpp @ONLY)
 add_library(granmix_headers INTERFACE)
-target_include_directories(granmix_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_compile_definitions(granmix_headers INTERFACE GRANMIX_VERSION="${PROJECT_VERSION}")
+target_include_directories(granmix_headers INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                                     ${CMAKE_CURRENT_BINARY_DIR}/include)
 
 add_subdirectory(src)
 add_subdirectory(kernels)

@@ -15,7 +15,7 @@ function(granmix_add_benchmark name source)
   granmix_bench_source(src ${source})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${ARGN} benchmark::benchmark granmix_warnings)
-  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
 endfunction()
 
 # A whole-run benchmark driver (plain main, its own arguments). The quick ctest runs it with
@@ -26,7 +26,7 @@ function(granmix_add_driver name source)
   granmix_bench_source(src ${source})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${D_LIBS} granmix_warnings)
-  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
   add_test(NAME bench.${name}.quick COMMAND ${name} ${D_QUICK})
   set_tests_properties(bench.${name}.quick PROPERTIES LABELS bench TIMEOUT 300)
 endfunction()

@@ -22,8 +22,7 @@ function(granmix_add_unit_test name source)
   granmix_find_test_source(src ${source})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main granmix_warnings)
-  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                             GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 endfunction()
 
@@ -72,8 +71,7 @@ function(granmix_add_kokkos_test name source)
   granmix_find_test_source(src ${source})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${ARGN} granmix_kokkos_main Kokkos::kokkos GTest::gtest granmix_warnings)
-  target_compile_definitions(${name} PRIVATE GRANMIX_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-                                             GRANMIX_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
                        PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900 RUN_SERIAL TRUE)
 endfunction()

@@ -20,6 +20,7 @@
 #include "granmix/io/json.hpp"
 #include "granmix/io/scene.hpp"
 #include "granmix/theory/enskog.hpp"
+#include "granmix/version.hpp"
 
 namespace {
 

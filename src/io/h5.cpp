@@ -3,6 +3,7 @@
 #include <hdf5.h>
 
 #include "granmix/core/error.hpp"
+#include "granmix/version.hpp"
 
 namespace granmix::io {
 

@@ -8,6 +8,8 @@
 #include <fstream>
 #include <string>
 
+#include "granmix_test_paths.hpp"
+
 namespace {
 struct Result {
   int status;

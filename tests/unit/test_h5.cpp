@@ -5,6 +5,7 @@
 
 #include "granmix/core/error.hpp"
 #include "granmix/io/h5.hpp"
+#include "granmix_test_paths.hpp"
 
 TEST(H5, WritesAndReadsBack) {
   const std::string path = std::string(GRANMIX_BINARY_DIR) + "/test_h5_out.h5";
