@@ -18,7 +18,9 @@ include(${CMAKE_CURRENT_SOURCE_DIR}/soft/sources.cmake)
 add_library(granmix_run STATIC engine/run.cpp)
 target_link_libraries(granmix_run PUBLIC granmix_event granmix_soft granmix_analysis granmix_theory PRIVATE granmix_warnings)
 
-# granmix_io: scene parsing/validation (toml++), HDF5 output.
+# granmix_io: scene parsing/validation (toml++), HDF5 output. It must not link Kokkos: with a
+# CUDA Kokkos that would send it to nvcc, and toml++ 3.3 does not compile with nvcc 13 (error:
+# '__T0' was not declared, toml++/impl/table.h:914); the host compiler builds it.
 add_library(granmix_io STATIC io/scene.cpp io/h5.cpp)
 target_link_libraries(granmix_io PUBLIC granmix_core PRIVATE PkgConfig::TOMLPP HDF5::HDF5 granmix_warnings)
 

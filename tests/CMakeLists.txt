@@ -1,5 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# Test discovery runs each executable once after it is built: the CUDA compile check
+# (GRANMIX_CUDA_COMPILE_CHECK, no GPU) builds the executables and registers and runs none of them.
+# (No wrapper function: forwarding ARGN would split the ENVIRONMENT lists at their semicolons.)
 
 # A unit or physics test: one GoogleTest executable linked to the given granmix libraries.
 # Usage: granmix_add_unit_test(name source lib...)
@@ -23,7 +26,9 @@ function(granmix_add_unit_test name source)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${ARGN} GTest::gtest_main granmix_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  if(NOT GRANMIX_CUDA_COMPILE_CHECK)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+  endif()
 endfunction()
 
 # main() of every Kokkos test executable (tests/kernels/kokkos_main.cpp), compiled once for all of
@@ -59,9 +64,14 @@ function(granmix_add_kernel_test name source)
     if(backend STREQUAL "OPENMP")
       set(serial TRUE)
     endif()
-    gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
-                         PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900
-                                    RUN_SERIAL ${serial})
+    if(backend STREQUAL "CUDA")
+      set_property(GLOBAL APPEND PROPERTY GRANMIX_CUDA_KERNEL_TESTS ${exe})
+    endif()
+    if(NOT GRANMIX_CUDA_COMPILE_CHECK)
+      gtest_discover_tests(${exe} TEST_PREFIX "${lower}." DISCOVERY_TIMEOUT 60
+                           PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900
+                                      RUN_SERIAL ${serial})
+    endif()
   endforeach()
 endfunction()
 
@@ -72,8 +82,10 @@ function(granmix_add_kokkos_test name source)
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE ${ARGN} granmix_kokkos_main Kokkos::kokkos GTest::gtest granmix_warnings)
   target_include_directories(${name} PRIVATE ${PROJECT_BINARY_DIR}/generated)  # granmix_test_paths.hpp
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-                       PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900 RUN_SERIAL TRUE)
+  if(NOT GRANMIX_CUDA_COMPILE_CHECK)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
+                         PROPERTIES ENVIRONMENT OMP_NUM_THREADS=2 TIMEOUT 900 RUN_SERIAL TRUE)
+  endif()
 endfunction()
 
 add_subdirectory(unit)
