@@ -43,6 +43,8 @@ double cpu_seconds() {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // as kernels/runtime.cpp: keep stdout one JSON line (Kokkos 3.4 prints its binding advice there)
+  if (!std::getenv("OMP_PROC_BIND") && !std::getenv("OMP_PLACES")) setenv("OMP_PROC_BIND", "false", 0);
   Kokkos::initialize(argc, argv);
   int rc = 0;
   {
@@ -83,6 +85,8 @@ int main(int argc, char** argv) {
       rates.push_back(static_cast<double>(N) * steps / s);
       coll_rates.push_back((c1 - c0) * 0.5 * N / s);
     }
+    // Peak memory of the stepping alone (the snapshot route timed below holds a host copy of the state).
+    const long rss_engine = peak_rss_bytes();
     // One mode record: device sums against the host snapshot route.
     const granmix::analysis::ModeRecorder recorder(static_cast<int>(shells), box.L, box.N);
     auto median_seconds = [&](auto&& f) {
@@ -114,7 +118,7 @@ int main(int argc, char** argv) {
         "\"check\": %.3g}\n",
         N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
         cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds),
-        static_cast<double>(peak_rss_bytes()) / N, static_cast<double>(peak_rss_bytes() - rss_before) / N, shells,
+        static_cast<double>(rss_engine) / N, static_cast<double>(rss_engine - rss_before) / N, shells,
         recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
   }
   Kokkos::finalize();
