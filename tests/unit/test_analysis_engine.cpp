@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <memory>
@@ -136,9 +137,17 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   ASSERT_GT(runs.front().N, 0);
   const auto u = ga::ReducedUnits::from_theory(c.tp, c.pred);
   const auto fit = ga::fit_relaxation(runs, u, ga::RelaxationSettings{});
-  for (const auto& sh : fit.shells)
-    std::printf("n2 = %d k_red = %.3f k l = %.3f rate = %.4f +- %.4f (theory %.4f) %s\n", sh.n2, sh.k_reduced,
-                sh.k_mfp, sh.rate, sh.rate_error, c.pred.s_perp(sh.k_reduced), sh.note.c_str());
+  for (const auto& sh : fit.shells) {
+    std::printf("n2 = %d k_red = %.3f k l = %.3f rate = %.4f +- %.4f (theory %.4f) fit lags %.2f..%.2f tau, "
+                "log amplitude %.4f %s\n", sh.n2, sh.k_reduced, sh.k_mfp, sh.rate, sh.rate_error,
+                c.pred.s_perp(sh.k_reduced), sh.fit_first_lag_tau, sh.fit_last_lag_tau, sh.log_amplitude,
+                sh.note.c_str());
+    // Diagnostics: the local decay rate d ln c / d tau over ~1 tau windows (an exponential gives a flat line).
+    std::printf("   local rate:");
+    for (std::size_t l = 0; l + 4 < sh.c.size() && sh.c[l + 4] > 0.02; l += 4)
+      std::printf(" %.1f:%.3f", sh.lag_tau[l + 2], std::log(sh.c[l + 4] / sh.c[l]) / (sh.lag_tau[l + 4] - sh.lag_tau[l]));
+    std::printf("\n");
+  }
   std::printf("zeta0* = %.4f +- %.4f (theory %.4f), eta* = %.4f +- %.4f (theory %.4f), L_vortex = %.3f +- %.3f (%.3f)\n",
               fit.zeta0_star, fit.zeta0_error, c.pred.zeta0_star, fit.eta_star, fit.eta_error, c.pred.eta_star,
               fit.L_vortex_over_sigma12, fit.L_vortex_error, c.pred.L_vortex_over_sigma12);
