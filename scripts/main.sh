@@ -14,5 +14,6 @@ echo "== Theory panels of the paper (Figs. 2a, 2b, 3a, 3b)"
 /usr/bin/python3 scripts/plot_theory.py --granmix ./build/bin/granmix --out out
 if [ -x ./build/bin/granmix ] && ./build/bin/granmix run --help >/dev/null 2>&1; then
   echo "== Event-driven simulation of $SCENE beside the theory"
-  ./build/bin/granmix run "$SCENE" --out out/default.h5
+  # 16 seeds (under a second here): means with standard errors, and the detector's verdict per seed
+  ./build/bin/granmix run "$SCENE" --replicates "${GRANMIX_REPLICATES:-16}" --out out/default.h5
 fi
