@@ -26,6 +26,7 @@
 
 #include "granmix/core/mixture.hpp"
 #include "granmix/engine/soft_impl.hpp"
+#include "kernels/runtime.hpp"
 
 namespace {
 long peak_rss_bytes() {
@@ -43,8 +44,7 @@ double cpu_seconds() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // as kernels/runtime.cpp: keep stdout one JSON line (Kokkos 3.4 prints its binding advice there)
-  if (!std::getenv("OMP_PROC_BIND") && !std::getenv("OMP_PLACES")) setenv("OMP_PROC_BIND", "false", 0);
+  granmix::kernels::default_thread_binding();  // keeps stdout one JSON line
   Kokkos::initialize(argc, argv);
   int rc = 0;
   {

@@ -46,6 +46,27 @@ KOKKOS_INLINE_FUNCTION int cell_coord(double x, double inv_cell, int nc) {
   return c < 0 ? 0 : (c >= nc ? nc - 1 : c);
 }
 
+/// Bin of a particle: species-major, then cells z, y, x.
+KOKKOS_INLINE_FUNCTION int bin_index(int species, double x, double y, double z, double inv_cell, int nc) {
+  return ((species * nc + cell_coord(z, inv_cell, nc)) * nc + cell_coord(y, inv_cell, nc)) * nc +
+         cell_coord(x, inv_cell, nc);
+}
+
+/// Sort v(lo..hi-1) ascending in place by insertion (ranges here hold a few entries: bins ~1
+/// particle, neighbour rows ~4), so results do not depend on the order threads filled them.
+template <class IntView>
+KOKKOS_INLINE_FUNCTION void insertion_sort(const IntView& v, int lo, int hi) {
+  for (int a = lo + 1; a < hi; ++a) {
+    const int key = v(a);
+    int c = a - 1;
+    while (c >= lo && v(c) > key) {
+      v(c + 1) = v(c);
+      --c;
+    }
+    v(c + 1) = key;
+  }
+}
+
 /// Bin particles. No per-particle bin index is stored: it is recomputed from the positions
 /// (cell_coord) wherever it is needed, and the bin start array doubles as the counter. `cutoff` is (S x S) pair cutoffs; the cell size is the smallest cutoff, or
 /// L / floor(L / cut_min) so cells tile the box.
@@ -74,8 +95,7 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
   Kokkos::deep_copy(exec, start, 0);
   Kokkos::parallel_for(
       "granmix::soft::bin_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        const int bin = ((species(i) * nc + cell_coord(z(i), inv_cell, nc)) * nc + cell_coord(y(i), inv_cell, nc)) * nc +
-                        cell_coord(x(i), inv_cell, nc);
+        const int bin = bin_index(species(i), x(i), y(i), z(i), inv_cell, nc);
         rank(i) = Kokkos::atomic_fetch_add(&start(bin), 1);
       });
   Kokkos::parallel_scan(
@@ -87,24 +107,14 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
       });
   Kokkos::parallel_for(
       "granmix::soft::bin_fill", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        const int bin = ((species(i) * nc + cell_coord(z(i), inv_cell, nc)) * nc + cell_coord(y(i), inv_cell, nc)) * nc +
-                        cell_coord(x(i), inv_cell, nc);
+        const int bin = bin_index(species(i), x(i), y(i), z(i), inv_cell, nc);
         sorted(start(bin) + rank(i)) = i;
       });
   // Threads fill a bin in any order: sort each bin by particle id (bins hold ~1 particle), so the
   // bin order, and the permutation derived from it, is the same on every backend.
   Kokkos::parallel_for(
       "granmix::soft::bin_sort", Kokkos::RangePolicy<ExecSpace>(exec, 0, nbins), KOKKOS_LAMBDA(const int k) {
-        const int lo = start(k), hi = start(k + 1);
-        for (int a = lo + 1; a < hi; ++a) {
-          const int v = sorted(a);
-          int c = a - 1;
-          while (c >= lo && sorted(c) > v) {
-            sorted(c + 1) = sorted(c);
-            --c;
-          }
-          sorted(c + 1) = v;
-        }
+        insertion_sort(sorted, start(k), start(k + 1));
       });
   b.identity = false;
 }
@@ -248,16 +258,7 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
         int at = offsets(i);
         const int row = at;
         visit(i, [&](int j) { nbr(at++) = j; });
-        // Insertion sort of the row (rows are short): a deterministic order on every backend.
-        for (int a = row + 1; a < at; ++a) {
-          const int v = nbr(a);
-          int c = a - 1;
-          while (c >= row && nbr(c) > v) {
-            nbr(c + 1) = nbr(c);
-            --c;
-          }
-          nbr(c + 1) = v;
-        }
+        insertion_sort(nbr, row, at);  // a deterministic row order on every backend
       });
   exec.fence();
 }

@@ -35,6 +35,7 @@ endfunction()
 # them (with a CUDA Kokkos, by nvcc: half a minute a copy).
 add_library(granmix_kokkos_main OBJECT ${PROJECT_SOURCE_DIR}/tests/kernels/kokkos_main.cpp)
 target_link_libraries(granmix_kokkos_main PUBLIC Kokkos::kokkos GTest::gtest PRIVATE granmix_warnings)
+target_include_directories(granmix_kokkos_main PRIVATE ${PROJECT_SOURCE_DIR})  # kernels/runtime.hpp
 
 # A kernel test: one executable per enabled Kokkos backend (the Cabana pattern). The source
 # uses `TestExecSpace`, defined from GRANMIX_TEST_BACKEND; OpenMP runs with 2 threads.

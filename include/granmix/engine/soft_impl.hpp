@@ -121,24 +121,21 @@ class SoftEngine final : public SoftEngineBase {
     s.cpp = observe().cpp;
     // Back to the original particle order; velocities completed to full step (v + a v_offset_).
     auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id_);
-    const double c = v_offset_;
-    auto copy = [&](const Vec& v, std::vector<double>& out) {
+    // out[id] = v (+ a v_offset_ for velocities), in the original particle order
+    auto copy = [&](const Vec& v, const Vec* a, std::vector<double>& out) {
       auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
       out.resize(h.extent(0));
       for (std::size_t k = 0; k < h.extent(0); ++k) out[hid(k)] = h(k);
+      if (!a) return;
+      auto ha = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), *a);
+      for (std::size_t k = 0; k < h.extent(0); ++k) out[hid(k)] += ha(k) * v_offset_;
     };
-    auto copy_v = [&](const Vec& v, const Vec& a, std::vector<double>& out) {
-      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
-      auto ha = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), a);
-      out.resize(h.extent(0));
-      for (std::size_t k = 0; k < h.extent(0); ++k) out[hid(k)] = h(k) + ha(k) * c;
-    };
-    copy(x_, s.x);
-    copy(y_, s.y);
-    copy(z_, s.z);
-    copy_v(vx_, ax_, s.vx);
-    copy_v(vy_, ay_, s.vy);
-    copy_v(vz_, az_, s.vz);
+    copy(x_, nullptr, s.x);
+    copy(y_, nullptr, s.y);
+    copy(z_, nullptr, s.z);
+    copy(vx_, &ax_, s.vx);
+    copy(vy_, &ay_, s.vy);
+    copy(vz_, &az_, s.vz);
     auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), species_);
     s.species.resize(hs.extent(0));
     for (std::size_t k = 0; k < hs.extent(0); ++k) s.species[hid(k)] = hs(k);
