@@ -68,8 +68,10 @@ void cooling(const Mixture& m, const granmix::theory::MixtureParams& tp, const c
               g.mean / pred.T1_over_T2);
   std::printf("[%s] collision rate / Enskog: %.4f +- %.4f\n", name, q.mean, q.stderr_);
   // 3 % tolerance (the issue's). The replicate standard errors (printed) are ~0.1-0.3 %.
-  // Systematic deviation at this box size (measured, same seeds): binary cooling per cpp -1.6 %
-  // (0.9837 +- 0.0016), T1/T2 +1.7 % (1.0166 +- 0.0034); monodisperse cooling -0.6 % (0.994 +- 0.004).
+  // Systematic deviation at this box size (printed above; measured 2026-12-15): binary cooling per cpp
+  // -1.2 % (0.9878 +- 0.0020), T1/T2 +1.9 % (1.0185 +- 0.0045); monodisperse cooling -1.0 % (0.9903 +- 0.0035).
+  // (The L-scan below was measured before the event engine's rescaling fix, which changed the trajectories
+  // after each rescale; at 0.8 L_vortex the current engine gives 0.9753 +- 0.0018 and 1.0215 +- 0.0032.)
   // It is a finite-size effect, not the Sonine (fourth-cumulant) truncation of the c = 0 theory:
   //  - it grows with L / L_vortex (binary, ~1e6 collisions each: cooling ratio 0.9986 +- 0.0021,
   //    0.9837, 0.9779, 0.9692 and T1/T2 ratio 1.0016 +- 0.0041, 1.0166, 1.0224, 1.0302 at

@@ -105,6 +105,8 @@ TEST(SoftCollision, RestitutionErrorIsSecondOrderInTheStep) {
     return w;
   };
   const double e50 = worst(50), e100 = worst(100);
+  std::printf("worst |restitution - alpha| over phases: 20 steps %.2e, 25 %.2e, 50 %.2e, 100 %.2e, 200 %.2e\n",
+              worst(20), worst(25), e50, e100, worst(200));
   EXPECT_LT(e100, 0.35 * e50) << e50 << " " << e100;
 }
 
