@@ -112,12 +112,12 @@ int main(int argc, char** argv) {
     std::printf(
         "{\"bench\": \"soft\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, \"steps\": %ld, "
         "\"repeat\": %ld, \"particle_steps_per_second\": %.4g, \"per_thread\": %.4g, \"min\": %.4g, \"max\": %.4g, "
-        "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, "
+        "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, \"list_pairs_per_particle\": %.3g, "
         "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f, \"mode_shells\": %ld, "
         "\"mode_vectors\": %zu, \"mode_record_device_seconds\": %.4g, \"mode_record_snapshot_seconds\": %.4g, "
         "\"check\": %.3g}\n",
         N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
-        cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds),
+        cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds), static_cast<double>(st.list_pairs) / N,
         static_cast<double>(rss_engine) / N, static_cast<double>(rss_engine - rss_before) / N, shells,
         recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
   }

@@ -1,11 +1,12 @@
 #pragma once
 /// \file contact.hpp
-/// Contact forces of the soft-sphere engine over a full neighbour list (each pair visited from
-/// both sides, so no two threads write the same particle: no atomics, no races), with on-device
-/// sums: new contacts per species pair, elastic energy, the contact virial, and the largest
-/// overlap.
+/// Contact forces of the soft-sphere engine over the gap-ordered half pair list (neighbor.hpp:
+/// each pair once, and only the pairs that may be near contact), with on-device sums: new
+/// contacts per species pair, elastic energy, the contact virial, the largest overlap, and the
+/// kinetic sums of the completed velocities.
 #include <Kokkos_Core.hpp>
 #include <limits>
+#include <utility>
 
 #include "granmix/physics/spring_dashpot.hpp"
 #include "kernels/array_reduce.hpp"
@@ -32,35 +33,145 @@ struct PairTables {
 inline unsigned kinetic_sum_offset(int S) { return static_cast<unsigned>(S * S + 2); }
 inline unsigned contact_sum_count(int S) { return static_cast<unsigned>(S * S + 2 + 4 * S); }
 
-template <class PosView, class SpeciesView, class MassView, class MemSpace>
-struct ContactForces : ArraySum<ContactForces<PosView, SpeciesView, MassView, MemSpace>> {
-  PosView x, y, z, vx, vy, vz, ax, ay, az, bx, by, bz;
+/// Pass 1: the force of every pair of the gap-ordered half list that may be near contact (the
+/// prefix PairList::active), added to both particles (Newton's third law: the pair term is
+/// antisymmetric bitwise, since every difference only changes sign) into the force accumulators
+/// f*. Most pairs are far from touching; the few that are not add with atomics, so no two threads
+/// race on a particle (their order, and so the last bit of a particle's force with two or more
+/// contacts, may differ between runs on a threaded backend; Serial is deterministic). The contact
+/// sums (new contacts, energy, virial) reduce into `sums`, the largest overlap by one atomic max
+/// per work item.
+template <class PosView, class SpeciesView, class MemSpace>
+struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace>> {
+  PosView x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
-  MassView mass;
   PairTables<MemSpace> pairs;
-  Kokkos::View<int*, MemSpace> offsets, neighbors;
+  Kokkos::View<int*, MemSpace> first, second;
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
-  double L, invL, dt, half, kin_half;
+  double L, invL, dt, half;
   double near2;    ///< (1.01 dt/2)^2: the square of h / |dv| in the touch test
   double h_bound;  ///< upper bound on h = 1.01 |dv| dt/2 over all pairs (+inf: none known)
   int S;
-  int n;      ///< particles
-  int chunk;  ///< particles per work item (host backends: many, so the sums stay in registers)
+  int n;      ///< pairs visited
+  int chunk;  ///< pairs per work item (host backends: many, so the sums stay in registers)
 
-  ContactForces(unsigned count) : ArraySum<ContactForces>(count) {}
+  PairForces(unsigned count) : ArraySum<PairForces>(count) {}
 
-  /// Work item c: particles [c chunk, (c + 1) chunk). The particles are stored in bin order,
-  /// species by species, so a chunk holds one species (rarely two): the kinetic sums run in
-  /// registers and go to `sums` when the species changes and at the end, as do the energy and
-  /// virial sums; the largest overlap takes one atomic per chunk.
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
-    const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
+    const int p0 = c * chunk, p1 = p0 + chunk < n ? p0 + chunk : n;
     double energy_sum = 0, virial_sum = 0, worst = 0;
+    // Raw pointers (the Views are contiguous and distinct): the stores into `sums` and f* then
+    // cannot force the View handles to be reloaded in the loop.
+    const double* KOKKOS_RESTRICT px = x.data();
+    const double* KOKKOS_RESTRICT py = y.data();
+    const double* KOKKOS_RESTRICT pz = z.data();
+    const int* KOKKOS_RESTRICT pf = first.data();
+    const int* KOKKOS_RESTRICT ps = second.data();
+    const int* KOKKOS_RESTRICT psp = species.data();
+    const double hb = h_bound;
+    for (int p = p0; p < p1; ++p) {
+      const int i = pf[p], j = ps[p];
+      const int si = psp[i], sj = psp[j];
+      const double sig = pairs.sigma(si, sj);
+      const double rx = min_image(px[i] - px[j], L, invL), ry = min_image(py[i] - py[j], L, invL),
+                   rz = min_image(pz[i] - pz[j], L, invL);
+      const double r2 = rx * rx + ry * ry + rz * rz;
+      // Most pairs are far from touching: h <= h_bound for every pair, so this test, on
+      // positions alone, skips them with the outcome of the full one below.
+      const double far = sig + hb;
+      if (r2 >= far * far) continue;
+      pair(i, j, si, sj, sig, rx, ry, rz, r2, sums, energy_sum, virial_sum, worst);
+    }
+    sums[S * S] += energy_sum;
+    sums[S * S + 1] += virial_sum;
+    if (worst > 0) Kokkos::atomic_fetch_max(&max_overlap(), worst);
+  }
+
+  KOKKOS_INLINE_FUNCTION void pair(const int i, const int j, const int si, const int sj, const double sig,
+                                   const double rx, const double ry, const double rz, const double r2, double* sums,
+                                   double& energy_sum, double& virial_sum, double& worst) const {
+    const double dvx = vx(i) - vx(j), dvy = vy(i) - vy(j), dvz = vz(i) - vz(j);
+    const double sig2 = sig * sig;
+    if (r2 >= sig2) {  // apart: only a pair about to touch (or just released) matters
+      // The test is r >= sig + h with h = 1.01 |dv| dt/2. Most pairs are far from that edge: a
+      // square-root-free test, with margins of 1e-9 relative that cover every rounding, skips
+      // them with exactly the same outcome; only pairs near the edge take the sqrt.
+      const double dv2 = dvx * dvx + dvy * dvy + dvz * dvz, h2 = near2 * dv2;
+      const double u = r2 * (1.0 - 1e-9) - sig2 - h2 * (1.0 + 1e-9);  // < r^2 - sig^2 - h^2
+      if (u > 0.0 && u * u > 4.0 * (1.0 + 1e-9) * sig2 * h2) return;   // r > sig + h surely
+      const double h = 0.5 * dt * sqrt(dv2) * 1.01;
+      if (r2 >= (sig + h) * (sig + h)) return;
+    }
+    const double r = sqrt(r2), inv_r = 1.0 / r;
+    const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
+    // The dashpot sees the full-step velocity, predicted as v(t+dt/2) + a(t) dt/2 from the
+    // previous accelerations: without it the damping lags by dt/2, a first-order error.
+    const double wx = dvx + (ax(i) - ax(j)) * half, wy = dvy + (ay(i) - ay(j)) * half,
+                 wz = dvz + (az(i) - az(j)) * half;
+    const double vn = wx * nx + wy * ny + wz * nz;
+    const double delta = sig - r;
+    // The contact force jumps at touch and at release (the dashpot term -gamma v_n does not
+    // vanish at delta = 0). A sample stands for the impulse over [t - dt/2, t + dt/2]; the part
+    // of that interval the contact covers, estimated from delta/|v_n|, weights it. A pair within
+    // |v_n| dt/2 of touching (or of having released) gets its dashpot share too, with no spring
+    // term. This makes the restitution error second order in dt instead of first.
+    const double w = physics::SpringDashpot::step_fraction(delta, vn, dt);
+    if (w <= 0.0) return;
+    const physics::SpringDashpot::param_type prm{sig, pairs.k(si, sj), pairs.gamma(si, sj)};
+    double energy = 0.0;
+    const double f = w * (delta > 0 ? physics::SpringDashpot::force(prm, delta, vn, energy) : -prm.gamma * vn);
+    const double gx = f * nx, gy = f * ny, gz = f * nz;
+    Kokkos::atomic_add(&fx(i), gx);
+    Kokkos::atomic_add(&fy(i), gy);
+    Kokkos::atomic_add(&fz(i), gz);
+    Kokkos::atomic_add(&fx(j), -gx);
+    Kokkos::atomic_add(&fy(j), -gy);
+    Kokkos::atomic_add(&fz(j), -gz);
+    if (delta <= 0) return;
+    const double ov = delta / sig;
+    worst = ov > worst ? ov : worst;
+    energy_sum += energy;
+    virial_sum += f * r;
+    // A new contact: separated at the previous step. The drift was x += v dt with the current
+    // (half-step) velocities, so the previous separation is r - dv dt exactly.
+    const double qx = rx - dvx * dt, qy = ry - dvy * dt, qz = rz - dvz * dt;
+    if (qx * qx + qy * qy + qz * qz >= sig2) {
+      const int a = si < sj ? si : sj, b = si < sj ? sj : si;
+      sums[a * S + b] += 1.0;
+    }
+  }
+};
+
+/// Pass 2, per particle: a = f/m (the new accelerations), f reset to zero for the next step, and
+/// the kinetic sums of the completed velocity u = v + a kin_half (the second half-kick, not
+/// stored). The particles are stored in bin order, species by species, so a work item holds one
+/// species (rarely two): the sums run in registers and go to `sums` when the species changes.
+template <class PosView, class SpeciesView, class MassView>
+struct Accelerations : ArraySum<Accelerations<PosView, SpeciesView, MassView>> {
+  PosView vx, vy, vz, ax, ay, az, fx, fy, fz;
+  SpeciesView species;
+  MassView mass;
+  double kin_half;
+  int S, n, chunk;
+
+  Accelerations(unsigned count) : ArraySum<Accelerations>(count) {}
+
+  KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* ks) const {
+    const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
     int cur = i0 < i1 ? species(i0) : 0;
-    double ke = 0, mx = 0, my = 0, mz = 0;
-    double* ks = sums + S * S + 2;
+    double ke = 0, mx = 0, my = 0, mz = 0, m = mass(cur), inv_m = 1.0 / m;
+    const double* KOKKOS_RESTRICT pvx = vx.data();
+    const double* KOKKOS_RESTRICT pvy = vy.data();
+    const double* KOKKOS_RESTRICT pvz = vz.data();
+    double* KOKKOS_RESTRICT pax = ax.data();
+    double* KOKKOS_RESTRICT pay = ay.data();
+    double* KOKKOS_RESTRICT paz = az.data();
+    double* KOKKOS_RESTRICT pfx = fx.data();
+    double* KOKKOS_RESTRICT pfy = fy.data();
+    double* KOKKOS_RESTRICT pfz = fz.data();
+    const int* KOKKOS_RESTRICT psp = species.data();
     for (int i = i0; i < i1; ++i) {
-      const int si = species(i);
+      const int si = psp[i];
       if (si != cur) {
         ks[cur] += ke;
         ks[S + 3 * cur + 0] += mx;
@@ -68,121 +179,47 @@ struct ContactForces : ArraySum<ContactForces<PosView, SpeciesView, MassView, Me
         ks[S + 3 * cur + 2] += mz;
         ke = mx = my = mz = 0;
         cur = si;
+        m = mass(cur);
+        inv_m = 1.0 / m;
       }
-      particle(i, sums, energy_sum, virial_sum, worst, ke, mx, my, mz);
+      const double aix = pfx[i] * inv_m, aiy = pfy[i] * inv_m, aiz = pfz[i] * inv_m;
+      pax[i] = aix;
+      pay[i] = aiy;
+      paz[i] = aiz;
+      pfx[i] = 0.0;
+      pfy[i] = 0.0;
+      pfz[i] = 0.0;
+      const double ux = pvx[i] + aix * kin_half, uy = pvy[i] + aiy * kin_half, uz = pvz[i] + aiz * kin_half;
+      ke += m * (ux * ux + uy * uy + uz * uz);
+      mx += m * ux;
+      my += m * uy;
+      mz += m * uz;
     }
     ks[cur] += ke;
     ks[S + 3 * cur + 0] += mx;
     ks[S + 3 * cur + 1] += my;
     ks[S + 3 * cur + 2] += mz;
-    sums[S * S] += energy_sum;
-    sums[S * S + 1] += virial_sum;
-    if (worst > 0) Kokkos::atomic_fetch_max(&max_overlap(), worst);
-  }
-
-  KOKKOS_FORCEINLINE_FUNCTION void particle(const int i, double* sums, double& energy_sum, double& virial_sum,
-                                            double& worst, double& ke, double& mx, double& my, double& mz) const {
-    // Raw pointers (the Views are contiguous and distinct): the stores into `sums` and a* then
-    // cannot force the View handles to be reloaded in the loop.
-    const double* KOKKOS_RESTRICT px = x.data();
-    const double* KOKKOS_RESTRICT py = y.data();
-    const double* KOKKOS_RESTRICT pz = z.data();
-    const double* KOKKOS_RESTRICT pvx = vx.data();
-    const double* KOKKOS_RESTRICT pvy = vy.data();
-    const double* KOKKOS_RESTRICT pvz = vz.data();
-    const int* KOKKOS_RESTRICT psp = species.data();
-    const int* KOKKOS_RESTRICT pnb = neighbors.data();
-    const int si = psp[i];
-    const double xi = px[i], yi = py[i], zi = pz[i], vxi = pvx[i], vyi = pvy[i], vzi = pvz[i];
-    double fx = 0, fy = 0, fz = 0;
-    const int e0 = offsets(i), e1 = offsets(i + 1);
-    for (int e = e0; e < e1; ++e) {
-      const int j = pnb[e];
-      const int sj = psp[j];
-      const double sig = pairs.sigma(si, sj);
-      const double rx = min_image(xi - px[j], L, invL), ry = min_image(yi - py[j], L, invL),
-                   rz = min_image(zi - pz[j], L, invL);
-      const double r2 = rx * rx + ry * ry + rz * rz;
-      // Most list entries are far from touching: h <= h_bound for every pair, so this test,
-      // on positions alone, skips them with the outcome of the full one below.
-      const double far = sig + h_bound;
-      if (r2 >= far * far) continue;
-      const double dvx = vxi - pvx[j], dvy = vyi - pvy[j], dvz = vzi - pvz[j];
-      const double sig2 = sig * sig;
-      if (r2 >= sig2) {  // apart: only a pair about to touch (or just released) matters
-        // The test is r >= sig + h with h = 1.01 |dv| dt/2. Most neighbours are far from that
-        // edge: a square-root-free test, with margins of 1e-9 relative that cover every rounding,
-        // skips them with exactly the same outcome; only pairs near the edge take the sqrt.
-        const double dv2 = dvx * dvx + dvy * dvy + dvz * dvz, h2 = near2 * dv2;
-        const double u = r2 * (1.0 - 1e-9) - sig2 - h2 * (1.0 + 1e-9);  // < r^2 - sig^2 - h^2
-        if (u > 0.0 && u * u > 4.0 * (1.0 + 1e-9) * sig2 * h2) continue;   // r > sig + h surely
-        const double h = 0.5 * dt * sqrt(dv2) * 1.01;
-        if (r2 >= (sig + h) * (sig + h)) continue;
-      }
-      const double r = sqrt(r2), inv_r = 1.0 / r;
-      const double nx = rx * inv_r, ny = ry * inv_r, nz = rz * inv_r;
-      // The dashpot sees the full-step velocity, predicted as v(t+dt/2) + a(t) dt/2 from the
-      // previous accelerations (b*): without it the damping lags by dt/2, a first-order error.
-      const double wx = dvx + (bx(i) - bx(j)) * half, wy = dvy + (by(i) - by(j)) * half,
-                   wz = dvz + (bz(i) - bz(j)) * half;
-      const double vn = wx * nx + wy * ny + wz * nz;
-      const double delta = sig - r;
-      // The contact force jumps at touch and at release (the dashpot term -gamma v_n does not
-      // vanish at delta = 0). A sample stands for the impulse over [t - dt/2, t + dt/2]; the
-      // part of that interval the contact covers, estimated from delta/|v_n|, weights it. A pair
-      // within |v_n| dt/2 of touching (or of having released) gets its dashpot share too, with
-      // no spring term. This makes the restitution error second order in dt instead of first.
-      const double w = physics::SpringDashpot::step_fraction(delta, vn, dt);
-      if (w <= 0.0) continue;
-      const physics::SpringDashpot::param_type p{sig, pairs.k(si, sj), pairs.gamma(si, sj)};
-      double energy = 0.0;
-      const double f = w * (delta > 0 ? physics::SpringDashpot::force(p, delta, vn, energy) : -p.gamma * vn);
-      fx += f * nx;
-      fy += f * ny;
-      fz += f * nz;
-      if (delta <= 0) continue;
-      const double ov = delta / sig;
-      worst = ov > worst ? ov : worst;
-      if (i < j) {
-        energy_sum += energy;
-        virial_sum += f * r;
-        // A new contact: separated at the previous step. The drift was x += v dt with the
-        // current (half-step) velocities, so the previous separation is r - dv dt exactly.
-        const double qx = rx - dvx * dt, qy = ry - dvy * dt, qz = rz - dvz * dt;
-        if (qx * qx + qy * qy + qz * qz >= sig * sig) {
-          const int a = si < sj ? si : sj, b = si < sj ? sj : si;
-          sums[a * S + b] += 1.0;
-        }
-      }
-    }
-    const double m = mass(si), inv_m = 1.0 / m;
-    const double aix = fx * inv_m, aiy = fy * inv_m, aiz = fz * inv_m;
-    ax(i) = aix;
-    ay(i) = aiy;
-    az(i) = aiz;
-    // Kinetic sums of the completed velocity (the second half-kick, not stored).
-    const double ux = vxi + aix * kin_half, uy = vyi + aiy * kin_half, uz = vzi + aiz * kin_half;
-    ke += m * (ux * ux + uy * uy + uz * uz);
-    mx += m * ux;
-    my += m * uy;
-    mz += m * uz;
   }
 };
 
-/// Compute accelerations into ax/ay/az (bx/by/bz hold the previous ones, used to predict the
-/// full-step velocity of the dashpot; a different buffer from ax/ay/az) and the contact and
-/// kinetic sums into `sums` (a device View of contact_sum_count(S) doubles; no host copy).
-/// `kin_half`: see contact_sum_count (0 by default: the sums are those of v itself).
-/// `vmax`: an upper bound on |v| over all particles (kick_drift returns it squared), which lets
-/// most pairs be skipped on their positions alone; by default none is assumed.
+/// The contact forces of one step. On entry a* hold the previous accelerations (they predict the
+/// dashpot velocity) and the accumulators f* are zero; on exit a* hold the new accelerations and
+/// f* are zero again. The contact and kinetic sums go to `sums` (a device View of
+/// contact_sum_count(S) doubles; no host copy). `kin_half`: see contact_sum_count (0 by default:
+/// the sums are those of v itself). `vmax`: an upper bound on |v| over all particles (kick_drift
+/// returns it squared), which lets most pairs be skipped on their positions alone; by default
+/// none is assumed. `travel`: an upper bound on any particle's displacement since the list was
+/// built, which restricts the pass to the pairs that may be near contact (by default all).
 template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
 void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
                     const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
-                    const PosView& bx, const PosView& by, const PosView& bz, const SpeciesView& species, const MassView& mass, const PairTables<MemSpace>& pairs,
-                    const NeighborList<MemSpace>& list, const Kokkos::View<double, MemSpace>& max_overlap, double L,
-                    double dt, int S, const SumView& sums, double kin_half = 0.0,
-                    double vmax = std::numeric_limits<double>::infinity()) {
-  ContactForces<PosView, SpeciesView, MassView, MemSpace> f(contact_sum_count(S));
+                    const PosView& fx, const PosView& fy, const PosView& fz, const SpeciesView& species,
+                    const MassView& mass, const PairTables<MemSpace>& pairs, const PairList<MemSpace>& list,
+                    const Kokkos::View<double, MemSpace>& max_overlap, double L, double dt, int S, const SumView& sums,
+                    double kin_half = 0.0, double vmax = std::numeric_limits<double>::infinity(),
+                    double travel = std::numeric_limits<double>::infinity()) {
+  const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
+  PairForces<PosView, SpeciesView, MemSpace> f(ko);
   f.x = x;
   f.y = y;
   f.z = z;
@@ -192,50 +229,69 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
   f.ax = ax;
   f.ay = ay;
   f.az = az;
-  f.bx = bx;
-  f.by = by;
-  f.bz = bz;
+  f.fx = fx;
+  f.fy = fy;
+  f.fz = fz;
   f.half = 0.5 * dt;
-  f.kin_half = kin_half;
   f.near2 = (0.505 * dt) * (0.505 * dt);
   // |dv| <= 2 vmax; the factor 1 + 1e-9 covers every rounding of h and of the tests.
   f.h_bound = 1.01 * dt * vmax * (1.0 + 1e-9);
   f.species = species;
-  f.mass = mass;
   f.pairs = pairs;
-  f.offsets = list.offsets;
-  f.neighbors = list.neighbors;
+  f.first = list.first;
+  f.second = list.second;
   f.max_overlap = max_overlap;
   f.L = L;
   f.invL = 1.0 / L;
   f.dt = dt;
   f.S = S;
-  f.n = static_cast<int>(x.extent(0));
+  // A pair's gap has shrunk by at most 2 travel since the build; the force needs a gap below
+  // h_bound. The margin covers the rounding of the build gaps and of the positions (1e-9 of L).
+  const double reach = 2.0 * travel + f.h_bound + 1e-9 * L;
+  f.n = list.active(reach);
   f.chunk = host_chunk<ExecSpace>();
-  Kokkos::parallel_reduce("granmix::soft::contact_forces",
-                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, sums);
+  const auto contact = Kokkos::subview(sums, std::make_pair(0u, ko));
+  Kokkos::parallel_reduce("granmix::soft::pair_forces",
+                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, contact);
+  Accelerations<PosView, SpeciesView, MassView> a(count - ko);
+  a.vx = vx;
+  a.vy = vy;
+  a.vz = vz;
+  a.ax = ax;
+  a.ay = ay;
+  a.az = az;
+  a.fx = fx;
+  a.fy = fy;
+  a.fz = fz;
+  a.species = species;
+  a.mass = mass;
+  a.kin_half = kin_half;
+  a.S = S;
+  a.n = static_cast<int>(x.extent(0));
+  a.chunk = host_chunk<ExecSpace>();
+  const auto kinetic = Kokkos::subview(sums, std::make_pair(ko, count));
+  Kokkos::parallel_reduce("granmix::soft::accelerations",
+                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (a.n + a.chunk - 1) / a.chunk), a, kinetic);
 }
 
-/// Smallest r_ij - sigma_ij (length) over the pairs of the neighbour list (+1e300 if it is
-/// empty): negative while two particles overlap.
+/// Smallest r_ij - sigma_ij (length) over the pairs of the list (+1e300 if it is empty):
+/// negative while two particles overlap.
 template <class ExecSpace, class PosView, class SpeciesView, class SigmaView, class MemSpace>
 double min_contact_gap(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
-                       const SpeciesView& species, const SigmaView& sigma, const NeighborList<MemSpace>& list,
+                       const SpeciesView& species, const SigmaView& sigma, const PairList<MemSpace>& list,
                        double L) {
-  const auto off = list.offsets;
-  const auto nb = list.neighbors;
+  const auto first = list.first;
+  const auto second = list.second;
   const double invL = 1.0 / L;
   double g = 1e300;
   Kokkos::parallel_reduce(
-      "granmix::soft::min_gap", Kokkos::RangePolicy<ExecSpace>(exec, 0, static_cast<int>(x.extent(0))),
-      KOKKOS_LAMBDA(const int i, double& m) {
-        for (int e = off(i); e < off(i + 1); ++e) {
-          const int j = nb(e);
-          const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
-                       rz = min_image(z(i) - z(j), L, invL);
-          const double gap = sqrt(rx * rx + ry * ry + rz * rz) - sigma(species(i), species(j));
-          m = gap < m ? gap : m;
-        }
+      "granmix::soft::min_gap", Kokkos::RangePolicy<ExecSpace>(exec, 0, list.total),
+      KOKKOS_LAMBDA(const int p, double& m) {
+        const int i = first(p), j = second(p);
+        const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
+                     rz = min_image(z(i) - z(j), L, invL);
+        const double gap = sqrt(rx * rx + ry * ry + rz * rz) - sigma(species(i), species(j));
+        m = gap < m ? gap : m;
       },
       Kokkos::Min<double>(g));
   return g;

@@ -30,28 +30,47 @@ double kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, con
       KOKKOS_LAMBDA(const int c, double& w) {
         const double s = state(scale_index);
         const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
-        double wc = w;  // a register, not the reduction slot, inside the chunk
+        // Raw pointers to distinct contiguous arrays: no store can alias a later load, so the
+        // loop needs no reloads and can be vectorised.
+        double* KOKKOS_RESTRICT qx = x.data();
+        double* KOKKOS_RESTRICT qy = y.data();
+        double* KOKKOS_RESTRICT qz = z.data();
+        double* KOKKOS_RESTRICT wx = vx.data();
+        double* KOKKOS_RESTRICT wy = vy.data();
+        double* KOKKOS_RESTRICT wz = vz.data();
+        const double* KOKKOS_RESTRICT gx = ax.data();
+        const double* KOKKOS_RESTRICT gy = ay.data();
+        const double* KOKKOS_RESTRICT gz = az.data();
+        // Captured scalars in registers (the closure is not reloaded in the loop).
+        const double h = half, c1 = complete, step = dt, side = L;
+        double wc = w;      // a register, not the reduction slot, inside the chunk
+        double bad = w == w ? 0.0 : w;  // NaN once any |v|^2 is NaN or Inf (u2 * 0 is NaN then)
         for (int i = i0; i < i1; ++i) {
-          const double axi = ax(i), ayi = ay(i), azi = az(i);
+          const double axi = gx[i], ayi = gy[i], azi = gz[i];
           // Second half-kick of the last step (not stored), then the first one of this step.
-          const double fx = vx(i) + axi * complete, fy = vy(i) + ayi * complete, fz = vz(i) + azi * complete;
-          const double ux = s * fx + axi * half, uy = s * fy + ayi * half, uz = s * fz + azi * half;
-          vx(i) = ux;
-          vy(i) = uy;
-          vz(i) = uz;
+          const double fx = wx[i] + axi * c1, fy = wy[i] + ayi * c1, fz = wz[i] + azi * c1;
+          const double ux = s * fx + axi * h, uy = s * fy + ayi * h, uz = s * fz + azi * h;
+          wx[i] = ux;
+          wy[i] = uy;
+          wz[i] = uz;
           // A particle moves far less than L per step (the skin check guarantees it), so one
           // conditional shift wraps it; a tiny negative coordinate can round to exactly L.
-          double px = x(i) + ux * dt, py = y(i) + uy * dt, pz = z(i) + uz * dt;
-          px = px < 0 ? px + L : (px >= L ? px - L : px);
-          py = py < 0 ? py + L : (py >= L ? py - L : py);
-          pz = pz < 0 ? pz + L : (pz >= L ? pz - L : pz);
-          x(i) = px < L ? px : 0.0;
-          y(i) = py < L ? py : 0.0;
-          z(i) = pz < L ? pz : 0.0;
+          // Selects, not branches: the loop has none but its own.
+          double px = qx[i] + ux * step, py = qy[i] + uy * step, pz = qz[i] + uz * step;
+          px += px < 0 ? side : 0.0;
+          py += py < 0 ? side : 0.0;
+          pz += pz < 0 ? side : 0.0;
+          px -= px >= side ? side : 0.0;
+          py -= py >= side ? side : 0.0;
+          pz -= pz >= side ? side : 0.0;
+          qx[i] = px < side ? px : 0.0;
+          qy[i] = py < side ? py : 0.0;
+          qz[i] = pz < side ? pz : 0.0;
           const double u2 = ux * ux + uy * uy + uz * uz;
-          wc = (u2 > wc || u2 != u2) ? u2 : wc;  // keeps a NaN
+          wc = wc > u2 ? wc : u2;
+          bad += u2 * 0.0;
         }
-        w = wc;
+        w = bad == 0.0 ? wc : bad;  // keeps a NaN
       },
       Kokkos::Max<double>(worst));
   return worst;

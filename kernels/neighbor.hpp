@@ -161,11 +161,14 @@ struct StencilVisitor {
   double L, invL, cell, inv_cell;
   int nc, S;
   bool identity;
+  bool half;  ///< only candidates j > i are wanted
 
-  /// Candidates k0 <= k < k1 of the bin-ordered index range (contiguous bins).
+  /// Candidates k0 <= k < k1 of the bin-ordered index range (contiguous bins). For a half list
+  /// of particles in bin order (identity), the part of the range below i is skipped.
   template <class F>
   KOKKOS_INLINE_FUNCTION void scan(const int i, const double xi, const double yi, const double zi, const double cut2,
-                                   const int k0, const int k1, F& f) const {
+                                   int k0, const int k1, F& f) const {
+    if (half && identity && k0 <= i) k0 = i + 1;
     for (int k = k0; k < k1; ++k) {
       const int j = identity ? k : sorted(k);
       if (j == i) continue;
@@ -214,12 +217,13 @@ struct StencilVisitor {
   }
 };
 
-/// Build the full neighbour list: j is a neighbour of i (j != i) when the minimum-image distance
-/// is below cutoff(species_i, species_j). `cutoff` is a (S, S) View. Grows the list as needed.
+/// Build the neighbour list: j is a neighbour of i (j != i) when the minimum-image distance is
+/// below cutoff(species_i, species_j). `cutoff` is a (S, S) View. Grows the list as needed.
+/// `half`: keep only j > i (each pair once, in the row of its smaller index).
 template <class ExecSpace, class PosView, class SpeciesView, class CutView, class MemSpace>
 void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
                          const SpeciesView& species, const CutView& cutoff, double L, const CellBins<MemSpace>& b,
-                         NeighborList<MemSpace>& list) {
+                         NeighborList<MemSpace>& list, bool half = false) {
   const int N = static_cast<int>(x.extent(0));
   const int nc = b.nc, S = b.species;
   const double cell = b.cell, invL = 1.0 / L;
@@ -229,13 +233,13 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
     list.offsets = Kokkos::View<int*, MemSpace>("granmix::soft::nlist_offsets", N + 1);
   auto offsets = list.offsets;
 
-  const StencilVisitor<PosView, SpeciesView, CutView, MemSpace> visit{x, y, z, species, cutoff, start, sorted,
-                                                                    L, invL, cell, b.inv_cell, nc, S, b.identity};
+  const StencilVisitor<PosView, SpeciesView, CutView, MemSpace> visit{
+      x, y, z, species, cutoff, start, sorted, L, invL, cell, b.inv_cell, nc, S, b.identity, half};
 
   Kokkos::parallel_for(
       "granmix::soft::nlist_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
         int c = 0;
-        visit(i, [&](int) { ++c; });
+        visit(i, [&](int j) { c += (!half || j > i) ? 1 : 0; });
         offsets(i + 1) = c;
       });
   int total = 0;
@@ -257,10 +261,111 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
       "granmix::soft::nlist_fill", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
         int at = offsets(i);
         const int row = at;
-        visit(i, [&](int j) { nbr(at++) = j; });
+        visit(i, [&](int j) {
+          if (!half || j > i) nbr(at++) = j;
+        });
         insertion_sort(nbr, row, at);  // a deterministic row order on every backend
       });
   exec.fence();
+}
+
+/// The half neighbour list flattened into pairs (first < second) and ordered by the pair's gap
+/// r - sigma_ij at the build, in kBuckets buckets of width `width` (the last one open-ended,
+/// the first one holding the overlapping pairs too); within a bucket, pairs keep the row order.
+/// Every particle has moved at most `travel` since the build, so a pair's gap has shrunk by at
+/// most 2 travel: only the pairs of the first buckets can be near contact, and the force pass
+/// visits that prefix (active()) instead of the whole list.
+template <class MemSpace>
+struct PairList {
+  static constexpr int kBuckets = 16;
+  NeighborList<MemSpace> rows;                ///< the half list (j > i), rows sorted
+  Kokkos::View<int*, MemSpace> first, second; ///< pair p = (first(p), second(p)), gap order
+  Kokkos::View<int*, MemSpace> bucket;        ///< scratch: the bucket of each row entry
+  Kokkos::View<int*, MemSpace> counts;        ///< scratch: per (bucket, chunk of rows) counts, then offsets
+  int bucket_end[kBuckets] = {};              ///< host: pairs [0, bucket_end[b]) have build gap < (b + 1) width
+  double width = 0;                           ///< bucket width (length)
+  int total = 0;                              ///< pairs
+
+  /// The number of leading pairs that contain every pair whose build gap is below `reach`
+  /// (all of them for reach = inf or NaN).
+  int active(double reach) const {
+    if (!(reach < kBuckets * width)) return total;
+    const int b = reach > 0 ? static_cast<int>(reach / width) : 0;
+    return b >= kBuckets ? total : bucket_end[b];
+  }
+};
+
+/// Build the half list (build_neighbor_list) and its gap-ordered pairs: a stable counting sort by
+/// bucket over chunks of rows (counts, one exclusive scan, placement), deterministic on every
+/// backend. `sigma` is the (S, S) contact distance; `width` the bucket width (skin / kBuckets).
+template <class ExecSpace, class PosView, class SpeciesView, class CutView, class MemSpace>
+void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
+                     const SpeciesView& species, const CutView& cutoff, const CutView& sigma, double L,
+                     const CellBins<MemSpace>& b, double width, PairList<MemSpace>& pl) {
+  constexpr int K = PairList<MemSpace>::kBuckets;
+  build_neighbor_list(exec, x, y, z, species, cutoff, L, b, pl.rows, /*half=*/true);
+  const int N = static_cast<int>(x.extent(0)), total = pl.rows.total;
+  if (pl.first.extent(0) < static_cast<std::size_t>(total)) {
+    const std::size_t cap = pl.rows.neighbors.extent(0);
+    pl.first = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_first"), cap);
+    pl.second = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_second"), cap);
+    pl.bucket = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_bucket"), cap);
+  }
+  constexpr int R = 64;  // rows per chunk
+  const int C = (N + R - 1) / R;
+  if (pl.counts.extent(0) != static_cast<std::size_t>(K * C + 1))
+    pl.counts = Kokkos::View<int*, MemSpace>("granmix::soft::pair_bucket_counts", K * C + 1);
+  pl.width = width;
+  pl.total = total;
+  const auto off = pl.rows.offsets;
+  const auto nbr = pl.rows.neighbors;
+  const auto bucket = pl.bucket, counts = pl.counts, first = pl.first, second = pl.second;
+  const double invL = 1.0 / L, inv_w = 1.0 / width;
+  Kokkos::parallel_for(
+      "granmix::soft::pair_bucket_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
+        int n[K];
+        for (int k = 0; k < K; ++k) n[k] = 0;
+        const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
+        for (int i = c * R; i < i1; ++i) {
+          const int si = species(i);
+          for (int e = off(i); e < off(i + 1); ++e) {
+            const int j = nbr(e);
+            const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
+                         rz = min_image(z(i) - z(j), L, invL);
+            const double g = (sqrt(rx * rx + ry * ry + rz * rz) - sigma(si, species(j))) * inv_w;
+            const int k = g <= 0 ? 0 : (g >= K - 1 ? K - 1 : static_cast<int>(g));
+            bucket(e) = k;
+            ++n[k];
+          }
+        }
+        for (int k = 0; k < K; ++k) counts(k * C + c) = n[k];
+      });
+  Kokkos::parallel_scan(
+      "granmix::soft::pair_bucket_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, K * C + 1),
+      KOKKOS_LAMBDA(const int q, int& acc, const bool final) {
+        const int v = q < K * C ? counts(q) : 0;
+        if (final) counts(q) = acc;
+        acc += v;
+      });
+  Kokkos::parallel_for(
+      "granmix::soft::pair_bucket_place", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
+        int at[K];
+        for (int k = 0; k < K; ++k) at[k] = counts(k * C + c);
+        const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
+        for (int i = c * R; i < i1; ++i)
+          for (int e = off(i); e < off(i + 1); ++e) {
+            const int p = at[bucket(e)]++;
+            first(p) = i;
+            second(p) = nbr(e);
+          }
+      });
+  // Bucket ends: the offset of bucket k + 1's first chunk (K small values to the host).
+  Kokkos::View<int[K], MemSpace> ends("granmix::soft::pair_bucket_ends");
+  Kokkos::parallel_for(
+      "granmix::soft::pair_bucket_ends", Kokkos::RangePolicy<ExecSpace>(exec, 0, K),
+      KOKKOS_LAMBDA(const int k) { ends(k) = counts((k + 1) * C); });
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ends);
+  for (int k = 0; k < K; ++k) pl.bucket_end[k] = h(k);
 }
 
 }  // namespace granmix::kernels

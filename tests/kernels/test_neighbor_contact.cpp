@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
+#include <limits>
 #include <cmath>
 #include <set>
 #include <vector>
@@ -104,7 +106,7 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
   auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
   auto vx = to_device(s.vx, "vx"), vy = to_device(s.vy, "vy"), vz = to_device(s.vz, "vz");
   Vec ax("ax", s.N), ay("ay", s.N), az("az", s.N), mass = to_device(s.mass, "mass");
-  Vec bx("bx", s.N), by("by", s.N), bz("bz", s.N);  // previous accelerations: zero here
+  Vec bx("bx", s.N), by("by", s.N), bz("bz", s.N);  // force accumulators: zero on entry
   Kokkos::View<int*, TestMemSpace> sp("sp", s.N);
   granmix::kernels::PairTables<TestMemSpace> pairs{Kokkos::View<double**, TestMemSpace>("sigma", 2, 2),
                                                    Kokkos::View<double**, TestMemSpace>("k", 2, 2),
@@ -132,13 +134,15 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
     Kokkos::deep_copy(pairs.cutoff, hc);
   }
   granmix::kernels::CellBins<TestMemSpace> bins;
-  granmix::kernels::NeighborList<TestMemSpace> list;
+  granmix::kernels::PairList<TestMemSpace> list;
   granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
-  granmix::kernels::build_neighbor_list(TestExecSpace(), x, y, z, sp, pairs.cutoff, s.L, bins, list);
+  granmix::kernels::build_pair_list(TestExecSpace(), x, y, z, sp, pairs.cutoff, pairs.sigma, s.L, bins, skin / 16,
+                                    list);
   Kokkos::View<double, TestMemSpace> worst("worst");
   Vec sums("sums", granmix::kernels::contact_sum_count(2));
-  granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, bx, by, bz, sp, mass, pairs, list, worst, s.L,
-                                   0.02, 2, sums);
+  // a (previous accelerations, zero) become the new ones; b are the force accumulators (zero).
+  granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, bx, by, bz, sp, mass, pairs, list,
+                                   worst, s.L, 0.02, 2, sums);
   auto hax = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ax);
   auto hay = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ay);
   auto haz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), az);
@@ -181,11 +185,216 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
   }
   EXPECT_GT(contacts, s.N / 2);  // not vacuous: many overlapping pairs
   EXPECT_GT(near_misses, 0);     // and the band next to touch is exercised
-  // Same terms in the same order; only the division by m and the multiplication back differ,
-  // so the error is a few ulps of the largest force: 1e-12 relative to it.
+  // The same pair terms (each pair's term is computed once and added to both particles with
+  // opposite signs, exactly antisymmetric), summed in another order (gap order, and atomics on
+  // threaded backends), then divided by m and multiplied back: a few ulps of the largest force
+  // per particle (a particle has a handful of contacts), so 1e-12 relative to it.
   EXPECT_LE(err, 1e-12 * fmax);
   // The energy is a parallel sum of ~1e3 positive terms: reordering costs < 1e3 eps ~ 2e-13.
   EXPECT_NEAR(hsum(4), energy, 1e-12 * energy);
+}
+
+namespace {
+Kokkos::View<int*, TestMemSpace> species_to_device(const System& s) {
+  Kokkos::View<int*, TestMemSpace> sp("sp", s.N);
+  auto h = Kokkos::create_mirror_view(sp);
+  for (int i = 0; i < s.N; ++i) h(i) = s.sp[i];
+  Kokkos::deep_copy(sp, h);
+  return sp;
+}
+
+// Contact distance, cutoff (sigma + skin), stiffness k and the damping of alpha = 0.8 per pair.
+granmix::kernels::PairTables<TestMemSpace> pair_tables(const System& s, double skin, double k) {
+  granmix::kernels::PairTables<TestMemSpace> pairs{Kokkos::View<double**, TestMemSpace>("sigma", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("k", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("gamma", 2, 2),
+                                                   Kokkos::View<double**, TestMemSpace>("cutoff", 2, 2)};
+  auto hs = Kokkos::create_mirror_view(pairs.sigma), hk = Kokkos::create_mirror_view(pairs.k),
+       hg = Kokkos::create_mirror_view(pairs.gamma), hc = Kokkos::create_mirror_view(pairs.cutoff);
+  for (int a = 0; a < 2; ++a)
+    for (int b = 0; b < 2; ++b) {
+      const double mij = s.mass[a] * s.mass[b] / (s.mass[a] + s.mass[b]);
+      hs(a, b) = 0.5 * (s.diam[a] + s.diam[b]);
+      hk(a, b) = k;
+      hg(a, b) = 2.0 * granmix::physics::damping_ratio(0.8) * std::sqrt(k * mij);
+      hc(a, b) = hs(a, b) + skin;
+    }
+  Kokkos::deep_copy(pairs.sigma, hs);
+  Kokkos::deep_copy(pairs.k, hk);
+  Kokkos::deep_copy(pairs.gamma, hg);
+  Kokkos::deep_copy(pairs.cutoff, hc);
+  return pairs;
+}
+
+std::vector<double> to_host(const Vec& v) {
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+  return std::vector<double>(h.data(), h.data() + h.extent(0));
+}
+}  // namespace
+
+// The gap-ordered half list on particles permuted into bin order (the engine's case, where the
+// stencil scan skips the index range below i): the same pairs as brute force, each once with
+// first < second, ordered by bucket of the build gap, row order within a bucket, and active(reach)
+// a prefix holding every pair whose gap is below reach and no pair of a later bucket.
+TEST(SoftKernels, GapOrderedPairListEqualsBruteForce) {
+  const System s = random_system(1500, 14.0, 11);
+  const double skin = 0.15, w = skin / granmix::kernels::PairList<TestMemSpace>::kBuckets;
+  const auto pairs = pair_tables(s, skin, 1.0);
+  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+  auto sp = species_to_device(s);
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
+  Vec px("px", s.N), py("py", s.N), pz("pz", s.N);
+  Kokkos::View<int*, TestMemSpace> psp("psp", s.N);
+  granmix::kernels::gather3(TestExecSpace(), bins, x, y, z, px, py, pz);
+  granmix::kernels::gather1(TestExecSpace(), bins, sp, psp);
+  granmix::kernels::finish_bin_order(bins);
+  granmix::kernels::PairList<TestMemSpace> list;
+  granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, list);
+
+  const auto hx = to_host(px), hy = to_host(py), hz = to_host(pz);
+  auto hsp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), psp);
+  auto first = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.first);
+  auto second = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.second);
+  auto sigma = [&](int i, int j) { return 0.5 * (s.diam[hsp(i)] + s.diam[hsp(j)]); };
+  auto r_of = [&](int i, int j) {  // the kernels' own arithmetic, so the gaps agree bitwise
+    const double rx = granmix::kernels::min_image(hx[i] - hx[j], s.L, 1.0 / s.L),
+                 ry = granmix::kernels::min_image(hy[i] - hy[j], s.L, 1.0 / s.L),
+                 rz = granmix::kernels::min_image(hz[i] - hz[j], s.L, 1.0 / s.L);
+    return std::sqrt(rx * rx + ry * ry + rz * rz);
+  };
+  std::set<std::pair<int, int>> ref;
+  for (int i = 0; i < s.N; ++i)
+    for (int j = i + 1; j < s.N; ++j)
+      if (r_of(i, j) < sigma(i, j) + skin) ref.insert({i, j});
+  ASSERT_EQ(static_cast<std::size_t>(list.total), ref.size());
+  std::set<std::pair<int, int>> got;
+  std::vector<int> bucket(list.total);
+  std::vector<double> gap(list.total);
+  for (int p = 0; p < list.total; ++p) {
+    ASSERT_LT(first(p), second(p)) << "pair " << p;
+    got.insert({first(p), second(p)});
+    gap[p] = r_of(first(p), second(p)) - sigma(first(p), second(p));
+    const double g = gap[p] / w;
+    bucket[p] = g <= 0 ? 0 : (g >= 15 ? 15 : static_cast<int>(g));
+    if (p > 0) {
+      ASSERT_LE(bucket[p - 1], bucket[p]) << "pair " << p;
+      if (bucket[p - 1] == bucket[p]) {  // stable: row order within a bucket
+        ASSERT_LT(std::make_pair(first(p - 1), second(p - 1)), std::make_pair(first(p), second(p)));
+      }
+    }
+  }
+  EXPECT_EQ(got, ref);
+  EXPECT_GT(list.total, s.N);                // not vacuous: ~1.7 pairs per particle
+  EXPECT_GT(bucket.back(), bucket.front());  // several buckets filled
+  for (double reach : {0.0, 0.3 * w, w, 2.5 * w, 15.9 * w, 16 * w, 1e300}) {
+    const int n = list.active(reach);
+    for (int p = 0; p < list.total; ++p) {
+      if (gap[p] < reach) {
+        ASSERT_LT(p, n) << "reach " << reach << ": pair " << p << " with gap " << gap[p] << " left out";
+      }
+      if (p < n) {
+        ASSERT_LE(bucket[p], std::floor(reach / w)) << "reach " << reach << ": more than needed";
+      }
+    }
+  }
+}
+
+// The force pass visits only the pairs whose build gap is below 2 travel + h: after every particle
+// moved by up to d since the build, the forces and sums with travel = d equal those of the whole
+// list (the pairs left out are exactly those the distance test would have skipped).
+TEST(SoftKernels, NearPairForcesEqualWholeList) {
+  System s = random_system(1200, 12.0, 5);
+  const double skin = 0.1, k = 2500.0, dt = 0.002, d = 0.02;
+  const auto pairs = pair_tables(s, skin, k);
+  auto sp = species_to_device(s);
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  granmix::kernels::PairList<TestMemSpace> list;
+  {
+    auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+    granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
+    granmix::kernels::build_pair_list(TestExecSpace(), x, y, z, sp, pairs.cutoff, pairs.sigma, s.L, bins,
+                                      skin / 16, list);
+  }
+  // Displacements of length <= d: random, except for disjoint pairs whose build gap is between
+  // d and 2 d, which move d (1 - 1e-6) each straight toward each other and so come into contact:
+  // the worst case the bound 2 travel covers (a bound of 1 travel would miss them).
+  auto first = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.first);
+  auto second = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.second);
+  std::vector<std::array<double, 3>> move(s.N, {0.0, 0.0, 0.0});
+  std::vector<bool> moved(s.N, false);
+  int forced = 0;
+  for (int p = 0; p < list.total; ++p) {
+    const int i = first(p), j = second(p);
+    if (moved[i] || moved[j]) continue;
+    const double rv[3] = {mi(s.x[i] - s.x[j], s.L), mi(s.y[i] - s.y[j], s.L), mi(s.z[i] - s.z[j], s.L)};
+    const double r = std::sqrt(rv[0] * rv[0] + rv[1] * rv[1] + rv[2] * rv[2]);
+    const double g = r - 0.5 * (s.diam[s.sp[i]] + s.diam[s.sp[j]]);
+    if (!(g > 1.1 * d && g < 1.9 * d)) continue;
+    for (int a = 0; a < 3; ++a) {
+      move[i][a] = -rv[a] / r * d * (1 - 1e-6);
+      move[j][a] = rv[a] / r * d * (1 - 1e-6);
+    }
+    moved[i] = moved[j] = true;
+    ++forced;
+  }
+  EXPECT_GT(forced, 5);
+  granmix::core::Rng r(77);
+  double vmax = 0;
+  for (int i = 0; i < s.N; ++i) {  // then wrapped into [0, L)
+    double u[3] = {r.normal(), r.normal(), r.normal()};
+    const double len = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+    const double f = d * r.uniform() / len;
+    if (moved[i]) {
+      for (int a = 0; a < 3; ++a) u[a] = move[i][a];
+    } else {
+      for (int a = 0; a < 3; ++a) u[a] *= f;
+    }
+    double* c[3] = {&s.x[i], &s.y[i], &s.z[i]};
+    for (int a = 0; a < 3; ++a) {
+      *c[a] += u[a];
+      *c[a] -= s.L * std::floor(*c[a] / s.L);
+      if (*c[a] >= s.L) *c[a] = 0.0;
+    }
+    vmax = std::max(vmax, std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]));
+  }
+  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+  auto vx = to_device(s.vx, "vx"), vy = to_device(s.vy, "vy"), vz = to_device(s.vz, "vz");
+  auto mass = to_device(s.mass, "mass");
+  auto run = [&](double travel, std::vector<double>& acc, std::vector<double>& sums_out) {
+    Vec ax("ax", s.N), ay("ay", s.N), az("az", s.N), fx("fx", s.N), fy("fy", s.N), fz("fz", s.N);
+    Kokkos::View<double, TestMemSpace> worst("worst");
+    Vec sums("sums", granmix::kernels::contact_sum_count(2));
+    granmix::kernels::contact_forces(TestExecSpace(), x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz, sp, mass, pairs,
+                                     list, worst, s.L, dt, 2, sums, 0.5 * dt, vmax, travel);
+    acc = to_host(ax);
+    const auto a2 = to_host(ay), a3 = to_host(az);
+    acc.insert(acc.end(), a2.begin(), a2.end());
+    acc.insert(acc.end(), a3.begin(), a3.end());
+    sums_out = to_host(sums);
+    for (double v : to_host(fx)) EXPECT_EQ(v, 0.0);  // accumulators left at zero
+  };
+  std::vector<double> a_near, a_all, s_near, s_all;
+  run(d, a_near, s_near);
+  run(std::numeric_limits<double>::infinity(), a_all, s_all);
+  const double reach = 2 * d + 1.01 * dt * vmax;
+  // Not vacuous: the pass left pairs out (uniform random positions put most pairs in contact, in
+  // bucket 0, so the prefix here is most of the list; in a gas it is a small part).
+  EXPECT_LT(list.active(reach), list.total);
+  double amax = 0, err = 0;
+  for (std::size_t i = 0; i < a_all.size(); ++i) {
+    amax = std::max(amax, std::abs(a_all[i]));
+    err = std::max(err, std::abs(a_near[i] - a_all[i]));
+  }
+  EXPECT_GT(amax, 0.0);
+  // Same pair terms; on a threaded backend the atomics may add a particle's few terms in another
+  // order (a few ulps of the largest acceleration); Serial adds them in the same order: exact.
+#if defined(GRANMIX_TEST_BACKEND_SERIAL)
+  EXPECT_EQ(err, 0.0);
+#else
+  EXPECT_LE(err, 1e-12 * amax);
+#endif
+  for (std::size_t q = 0; q < s_all.size(); ++q) EXPECT_NEAR(s_near[q], s_all[q], 1e-12 * (1.0 + std::abs(s_all[q]))) << q;
 }
 
 #if defined(KOKKOS_ENABLE_SERIAL) && !defined(GRANMIX_TEST_BACKEND_SERIAL)

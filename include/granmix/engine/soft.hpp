@@ -30,6 +30,7 @@ struct SoftStats {
   int threads = 1;
   std::string backend;
   std::uint64_t list_builds = 0;
+  std::uint64_t list_pairs = 0;  ///< pairs of the current (half) neighbour list
 };
 SoftStats soft_stats(const Engine& e);
 

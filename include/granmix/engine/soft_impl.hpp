@@ -9,8 +9,9 @@
 /// Step: kick_drift (the previous step's second half-kick, the rescaling factor of the last step,
 /// this step's first half-kick and the drift, in one pass) -> neighbour list rebuilt when a
 /// particle moved more than skin/2 (the particles are then permuted into cell order, so that
-/// neighbours are close in memory) -> contact_forces (forces, contact sums and the kinetic sums
-/// of the completed velocities) -> a one-thread "finalize" kernel that accumulates contacts,
+/// neighbours are close in memory, and the half list is ordered by the pairs' gaps) ->
+/// contact_forces (the pairs that may be near contact, then per particle the accelerations and
+/// the kinetic sums of the completed velocities) -> a one-thread "finalize" kernel that accumulates contacts,
 /// clocks and the next rescaling factor on the device. The host reads one scalar per step (the
 /// largest displacement) and the state View at checks and samples.
 ///
@@ -154,6 +155,7 @@ class SoftEngine final : public SoftEngineBase {
     st.threads = static_cast<int>(exec_.concurrency());
     st.backend = ExecSpace::name();
     st.list_builds = builds_;
+    st.list_pairs = static_cast<std::uint64_t>(list_.total);
     return st;
   }
 
@@ -212,7 +214,7 @@ class SoftEngine final : public SoftEngineBase {
   /// Elastic energy sum_pairs k delta^2/2 stored in the contacts at the last force evaluation.
   double elastic_energy() const { return host_state()[SoftState::kEnergyElastic]; }
   double stiffness() const { return k_; }
-  const kernels::NeighborList<Mem>& neighbor_list() const { return list_; }
+  const kernels::PairList<Mem>& pair_list() const { return list_; }
 
  private:
   /// `release`: free each host array of `init` once it is on the device (the engine owns it).
@@ -311,9 +313,9 @@ class SoftEngine final : public SoftEngineBase {
     ax_ = alloc("granmix::soft::ax");
     ay_ = alloc("granmix::soft::ay");
     az_ = alloc("granmix::soft::az");
-    bx_ = alloc("granmix::soft::ax_next");
-    by_ = alloc("granmix::soft::ay_next");
-    bz_ = alloc("granmix::soft::az_next");
+    bx_ = alloc("granmix::soft::fx");
+    by_ = alloc("granmix::soft::fy");
+    bz_ = alloc("granmix::soft::fz");
     mass_ = Vec("granmix::soft::mass", S_);
     {
       auto h = Kokkos::create_mirror_view(mass_);
@@ -348,8 +350,8 @@ class SoftEngine final : public SoftEngineBase {
     return s.str();
   }
 
-  /// Bin, permute every per-particle View into bin order (the b* accelerations are dead here:
-  /// contact_forces overwrites them, so they serve as the scratch buffers), then build the list.
+  /// Bin, permute every per-particle View into bin order (the b* force accumulators are zero
+  /// here, so they serve as the scratch buffers and are zeroed again), then build the list.
   void rebuild() {
     kernels::bin_particles(exec_, x_, y_, z_, species_, S_, L_, cut_min_, bins_);
     kernels::gather3(exec_, bins_, x_, y_, z_, bx_, by_, bz_);
@@ -364,7 +366,12 @@ class SoftEngine final : public SoftEngineBase {
     kernels::gather1(exec_, bins_, id_, bins_.rank);
     std::swap(id_, bins_.rank);
     kernels::finish_bin_order(bins_);
-    kernels::build_neighbor_list(exec_, x_, y_, z_, species_, pairs_.cutoff, L_, bins_, list_);
+    kernels::build_pair_list(exec_, x_, y_, z_, species_, pairs_.cutoff, pairs_.sigma, L_, bins_,
+                             skin_ / kernels::PairList<Mem>::kBuckets, list_);
+    // b* were the permutation's scratch: they are the force accumulators, zero between steps.
+    Kokkos::deep_copy(exec_, bx_, 0.0);
+    Kokkos::deep_copy(exec_, by_, 0.0);
+    Kokkos::deep_copy(exec_, bz_, 0.0);
     travel_ = 0.0;
     ++builds_;
   }
@@ -375,13 +382,11 @@ class SoftEngine final : public SoftEngineBase {
   }
 
   void forces(double kin_half, double vmax = std::numeric_limits<double>::infinity()) {
-    // Double-buffered accelerations: the new ones go to b*, the previous ones (a*) predict the
-    // dashpot velocity; then the buffers swap (no copy).
-    kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, bx_, by_, bz_, ax_, ay_, az_, species_, mass_, pairs_, list_,
-                            max_overlap_, L_, dt_, S_, sums_, kin_half, vmax);
-    std::swap(ax_, bx_);
-    std::swap(ay_, by_);
-    std::swap(az_, bz_);
+    // a* hold the previous accelerations (they predict the dashpot velocity) and become the new
+    // ones; b* accumulate the pair forces (zero before and after). Only the pairs whose gap at
+    // the last build was below 2 travel_ + h can be near contact (kernels/contact.hpp).
+    kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, species_, mass_, pairs_,
+                            list_, max_overlap_, L_, dt_, S_, sums_, kin_half, vmax, travel_);
   }
 
   /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
@@ -458,22 +463,21 @@ class SoftEngine final : public SoftEngineBase {
   void worst_pair(int& pi, int& pj) const {
     const core::Snapshot s = snapshot();  // original order; the list is in slot order
     auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id_);
-    auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.offsets);
-    auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.neighbors);
+    auto first = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.first);
+    auto second = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list_.second);
     double best = -1;
-    for (int si = 0; si < N_; ++si)
-      for (int e = off(si); e < off(si + 1); ++e) {
-        const int i = hid(si), j = hid(nb(e));
-        const double sig = scene_.mixture.sigma_ij(s.species[i], s.species[j]);
-        auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
-        const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
-                                   std::pow(mi(s.z[i] - s.z[j]), 2));
-        if ((sig - r) / sig > best) {
-          best = (sig - r) / sig;
-          pi = i;
-          pj = j;
-        }
+    for (int p = 0; p < list_.total; ++p) {
+      const int i = hid(first(p)), j = hid(second(p));
+      const double sig = scene_.mixture.sigma_ij(s.species[i], s.species[j]);
+      auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
+      const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
+                                 std::pow(mi(s.z[i] - s.z[j]), 2));
+      if ((sig - r) / sig > best) {
+        best = (sig - r) / sig;
+        pi = i;
+        pj = j;
       }
+    }
   }
 
   double min_gap() const {
@@ -556,7 +560,7 @@ class SoftEngine final : public SoftEngineBase {
   mutable Vec mode_sums_;
   kernels::PairTables<Mem> pairs_;
   kernels::CellBins<Mem> bins_;
-  kernels::NeighborList<Mem> list_;
+  kernels::PairList<Mem> list_;
   std::uint64_t steps_ = 0, builds_ = 0;
   std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
   double max_overlap_seen_ = 0, wall_ = 0, energy0_ = 0, energy_tolerance_ = 1e-3;
