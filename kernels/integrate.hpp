@@ -15,6 +15,14 @@
 #include "kernels/array_reduce.hpp"
 #include "kernels/neighbor.hpp"
 
+// On host compilers with OpenMP (the OpenMP backend), `omp simd` lets the loop below vectorise
+// with its max and sum reductions (reordering a max is exact; the sum only detects NaN/Inf).
+#if defined(_OPENMP) && !defined(__CUDACC__)
+#define GRANMIX_KICK_DRIFT_SIMD _Pragma("omp simd reduction(max : wc) reduction(+ : bad)")
+#else
+#define GRANMIX_KICK_DRIFT_SIMD
+#endif
+
 namespace granmix::kernels {
 
 template <class ExecSpace, class PosView, class MemSpace>
@@ -45,6 +53,7 @@ double kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, con
         const double h = half, c1 = complete, step = dt, side = L;
         double wc = w;      // a register, not the reduction slot, inside the chunk
         double bad = w == w ? 0.0 : w;  // NaN once any |v|^2 is NaN or Inf (u2 * 0 is NaN then)
+        GRANMIX_KICK_DRIFT_SIMD
         for (int i = i0; i < i1; ++i) {
           const double axi = gx[i], ayi = gy[i], azi = gz[i];
           // Second half-kick of the last step (not stored), then the first one of this step.
