@@ -7,6 +7,7 @@
 /// Rows are sorted by neighbour index, so the list (and every force sum) is independent of the
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
+#include <cmath>
 #include <utility>
 
 namespace granmix::kernels {
@@ -67,14 +68,23 @@ KOKKOS_INLINE_FUNCTION void insertion_sort(const IntView& v, int lo, int hi) {
   }
 }
 
+/// The most bins (cells x species) per particle bin_particles makes.
+constexpr double kMaxBinsPerParticle = 4.0;
+
 /// Bin particles. No per-particle bin index is stored: it is recomputed from the positions
-/// (cell_coord) wherever it is needed, and the bin start array doubles as the counter. `cutoff` is (S x S) pair cutoffs; the cell size is the smallest cutoff, or
-/// L / floor(L / cut_min) so cells tile the box.
+/// (cell_coord) wherever it is needed, and the bin start array doubles as the counter. The cell
+/// size is the smallest pair cutoff cut_min, L / floor(L / cut_min) so cells tile the box, but
+/// no more than kMaxBinsPerParticle bins per particle: at size ratio 3 the small pair's cells
+/// hold ~0.03 particles each and the bin array alone would take ~130 B per particle (measured:
+/// N = 32 768, sigma1/sigma2 = 3, phi = 0.2: 2 x 81^3 bins); coarser cells there only add
+/// candidates to the small-small search and take cells off the large-large one.
 template <class ExecSpace, class PosView, class SpeciesView, class MemSpace>
 void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
                    const SpeciesView& species, int n_species, double L, double cut_min, CellBins<MemSpace>& b) {
   const int N = static_cast<int>(x.extent(0));
   int nc = static_cast<int>(L / cut_min);
+  const int nc_cap = static_cast<int>(std::cbrt(kMaxBinsPerParticle * static_cast<double>(N) / n_species));
+  if (nc > nc_cap) nc = nc_cap;
   if (nc < 1) nc = 1;
   if (nc > 1024) nc = 1024;
   const int nbins = n_species * nc * nc * nc;
