@@ -2,7 +2,7 @@
 // Scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
 // Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
-//                   [--shells 4] [--mode-calls 20]
+//                   [--shells 4] [--mode-calls 20] [--space auto|default]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
 // equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
@@ -50,6 +50,7 @@ int main(int argc, char** argv) {
   {
     long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
     double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
+    std::string space = "auto";            // auto: as make_soft_engine; default: Kokkos's default space
     for (int i = 1; i + 1 < argc; ++i) {
       if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--size-ratio")) size_ratio = std::atof(argv[++i]);
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
       else if (!std::strcmp(argv[i], "--skin")) skin = std::atof(argv[++i]);
       else if (!std::strcmp(argv[i], "--shells")) shells = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--mode-calls")) mode_calls = std::max(1L, std::atol(argv[++i]));
+      else if (!std::strcmp(argv[i], "--space")) space = argv[++i];
     }
     granmix::core::Scene sc;
     sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, size_ratio, 0.2, 0.9, 0.9, 0.9);
@@ -69,57 +71,73 @@ int main(int argc, char** argv) {
     if (skin >= 0) sc.engine.skin = skin;
     const auto box = granmix::core::box_for_count(sc.mixture, N);
     const long rss_before = peak_rss_bytes();
-    granmix::engine::SoftEngine<Kokkos::DefaultExecutionSpace> e(sc, box, 1);
-    e.step_n(static_cast<std::uint64_t>(warmup));
-    std::vector<double> rates, coll_rates, cpu_rates;
-    for (long r = 0; r < repeat; ++r) {
-      const double c0 = e.observe().cpp;
-      Kokkos::fence();
-      const auto t0 = std::chrono::steady_clock::now();
-      const double cpu0 = cpu_seconds();
-      e.step_n(static_cast<std::uint64_t>(steps));
-      Kokkos::fence();
-      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      cpu_rates.push_back(static_cast<double>(N) * steps / (cpu_seconds() - cpu0));
-      const double c1 = e.observe().cpp;
-      rates.push_back(static_cast<double>(N) * steps / s);
-      coll_rates.push_back((c1 - c0) * 0.5 * N / s);
-    }
-    // Peak memory of the stepping alone (the snapshot route timed below holds a host copy of the state).
-    const long rss_engine = peak_rss_bytes();
-    // One mode record: device sums against the host snapshot route.
-    const granmix::analysis::ModeRecorder recorder(static_cast<int>(shells), box.L, box.N);
-    auto median_seconds = [&](auto&& f) {
-      std::vector<double> t;
-      for (long c = 0; c < mode_calls; ++c) {
+    // The engine on the space make_soft_engine picks (Serial for one host thread and a small
+    // box), or on
+    // Kokkos's default space (--space default), to measure what that choice is worth.
+    auto run = [&](auto tag) {
+      using Space = decltype(tag);
+      granmix::engine::SoftEngine<Space> e(sc, box, 1);
+      e.step_n(static_cast<std::uint64_t>(warmup));
+      std::vector<double> rates, coll_rates, cpu_rates;
+      for (long r = 0; r < repeat; ++r) {
+        const double c0 = e.observe().cpp;
         Kokkos::fence();
-        const auto a = std::chrono::steady_clock::now();
-        f();
+        const auto t0 = std::chrono::steady_clock::now();
+        const double cpu0 = cpu_seconds();
+        e.step_n(static_cast<std::uint64_t>(steps));
         Kokkos::fence();
-        t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+        const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+        cpu_rates.push_back(static_cast<double>(N) * steps / (cpu_seconds() - cpu0));
+        const double c1 = e.observe().cpp;
+        rates.push_back(static_cast<double>(N) * steps / s);
+        coll_rates.push_back((c1 - c0) * 0.5 * N / s);
       }
-      std::sort(t.begin(), t.end());
-      return t[t.size() / 2];
+      // Peak memory of the stepping alone (the snapshot route timed below holds a host copy of the state).
+      const long rss_engine = peak_rss_bytes();
+      // One mode record: device sums against the host snapshot route.
+      const granmix::analysis::ModeRecorder recorder(static_cast<int>(shells), box.L, box.N);
+      auto median_seconds = [&](auto&& f) {
+        std::vector<double> t;
+        for (long c = 0; c < mode_calls; ++c) {
+          Kokkos::fence();
+          const auto a = std::chrono::steady_clock::now();
+          f();
+          Kokkos::fence();
+          t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - a).count());
+        }
+        std::sort(t.begin(), t.end());
+        return t[t.size() / 2];
+      };
+      double sink = 0;
+      const double t_dev = median_seconds([&] { sink += e.mode_record(recorder).E_perp[0]; });
+      const double t_snap = median_seconds([&] { sink += recorder.record(e.snapshot()).E_perp[0]; });
+      std::sort(rates.begin(), rates.end());
+      std::sort(coll_rates.begin(), coll_rates.end());
+      std::sort(cpu_rates.begin(), cpu_rates.end());
+      const auto st = e.stats();
+      const double med = rates[rates.size() / 2];
+      std::printf(
+          "{\"bench\": \"soft\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, \"steps\": %ld, "
+          "\"repeat\": %ld, \"particle_steps_per_second\": %.4g, \"per_thread\": %.4g, \"min\": %.4g, \"max\": %.4g, "
+          "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, \"list_pairs_per_particle\": %.3g, "
+          "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f, \"mode_shells\": %ld, "
+          "\"mode_vectors\": %zu, \"mode_record_device_seconds\": %.4g, \"mode_record_snapshot_seconds\": %.4g, "
+          "\"check\": %.3g}\n",
+          N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
+          cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds), static_cast<double>(st.list_pairs) / N,
+          static_cast<double>(rss_engine) / N, static_cast<double>(rss_engine - rss_before) / N, shells,
+          recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
+  
     };
-    double sink = 0;
-    const double t_dev = median_seconds([&] { sink += e.mode_record(recorder).E_perp[0]; });
-    const double t_snap = median_seconds([&] { sink += recorder.record(e.snapshot()).E_perp[0]; });
-    std::sort(rates.begin(), rates.end());
-    std::sort(coll_rates.begin(), coll_rates.end());
-    std::sort(cpu_rates.begin(), cpu_rates.end());
-    const auto st = e.stats();
-    const double med = rates[rates.size() / 2];
-    std::printf(
-        "{\"bench\": \"soft\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, \"steps\": %ld, "
-        "\"repeat\": %ld, \"particle_steps_per_second\": %.4g, \"per_thread\": %.4g, \"min\": %.4g, \"max\": %.4g, "
-        "\"cpu_per_thread\": %.4g, \"collisions_per_second\": %.4g, \"list_builds\": %llu, \"list_pairs_per_particle\": %.3g, "
-        "\"peak_rss_bytes_per_particle\": %.1f, \"engine_peak_rss_bytes_per_particle\": %.1f, \"mode_shells\": %ld, "
-        "\"mode_vectors\": %zu, \"mode_record_device_seconds\": %.4g, \"mode_record_snapshot_seconds\": %.4g, "
-        "\"check\": %.3g}\n",
-        N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, med, med / st.threads, rates.front(), rates.back(),
-        cpu_rates[cpu_rates.size() / 2], coll_rates[coll_rates.size() / 2], static_cast<unsigned long long>(st.list_builds), static_cast<double>(st.list_pairs) / N,
-        static_cast<double>(rss_engine) / N, static_cast<double>(rss_engine - rss_before) / N, shells,
-        recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
+#if defined(KOKKOS_ENABLE_SERIAL)
+    if (space == "auto" && granmix::engine::soft_engine_runs_serial(box.N)) {
+      run(Kokkos::Serial());
+    } else {
+      run(Kokkos::DefaultExecutionSpace());
+    }
+#else
+    run(Kokkos::DefaultExecutionSpace());
+#endif
   }
   Kokkos::finalize();
   return rc;

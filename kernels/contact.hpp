@@ -6,6 +6,7 @@
 /// kinetic sums of the completed velocities.
 #include <Kokkos_Core.hpp>
 #include <limits>
+#include <type_traits>
 #include <utility>
 
 #include "granmix/physics/spring_dashpot.hpp"
@@ -36,13 +37,13 @@ inline unsigned contact_sum_count(int S) { return static_cast<unsigned>(S * S + 
 /// Pass 1: the force of every pair of the gap-ordered half list that may be near contact (the
 /// prefix PairList::active), added to both particles (Newton's third law: the pair term is
 /// antisymmetric bitwise, since every difference only changes sign) into the force accumulators
-/// f*. Most pairs are far from touching; the few that are not add with atomics, so no two threads
-/// race on a particle (their order, and so the last bit of a particle's force with two or more
+/// f*. Most pairs are far from touching; the few that are not add with atomics (plain adds on
+/// Serial, which runs one thread), so no two threads race on a particle (their order, and so the last bit of a particle's force with two or more
 /// contacts, may differ between runs on a threaded backend; Serial is deterministic). The contact
 /// sums (new contacts, energy, virial) reduce into `sums`, the largest overlap by one atomic max
 /// per work item.
-template <class PosView, class SpeciesView, class MemSpace>
-struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace>> {
+template <class PosView, class SpeciesView, class MemSpace, bool Atomic = true>
+struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>> {
   PosView x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
   PairTables<MemSpace> pairs;
@@ -121,12 +122,21 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace>> {
     double energy = 0.0;
     const double f = w * (delta > 0 ? physics::SpringDashpot::force(prm, delta, vn, energy) : -prm.gamma * vn);
     const double gx = f * nx, gy = f * ny, gz = f * nz;
-    Kokkos::atomic_add(&fx(i), gx);
-    Kokkos::atomic_add(&fy(i), gy);
-    Kokkos::atomic_add(&fz(i), gz);
-    Kokkos::atomic_add(&fx(j), -gx);
-    Kokkos::atomic_add(&fy(j), -gy);
-    Kokkos::atomic_add(&fz(j), -gz);
+    if (Atomic) {
+      Kokkos::atomic_add(&fx(i), gx);
+      Kokkos::atomic_add(&fy(i), gy);
+      Kokkos::atomic_add(&fz(i), gz);
+      Kokkos::atomic_add(&fx(j), -gx);
+      Kokkos::atomic_add(&fy(j), -gy);
+      Kokkos::atomic_add(&fz(j), -gz);
+    } else {  // one thread (Serial): plain adds, the same sums in the same order
+      fx(i) += gx;
+      fy(i) += gy;
+      fz(i) += gz;
+      fx(j) -= gx;
+      fy(j) -= gy;
+      fz(j) -= gz;
+    }
     if (delta <= 0) return;
     const double ov = delta / sig;
     worst = ov > worst ? ov : worst;
@@ -219,7 +229,12 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
                     double kin_half = 0.0, double vmax = std::numeric_limits<double>::infinity(),
                     double travel = std::numeric_limits<double>::infinity()) {
   const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
-  PairForces<PosView, SpeciesView, MemSpace> f(ko);
+#if defined(KOKKOS_ENABLE_SERIAL)
+  constexpr bool atomic = !std::is_same<ExecSpace, Kokkos::Serial>::value;
+#else
+  constexpr bool atomic = true;
+#endif
+  PairForces<PosView, SpeciesView, MemSpace, atomic> f(ko);
   f.x = x;
   f.y = y;
   f.z = z;

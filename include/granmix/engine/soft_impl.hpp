@@ -51,6 +51,24 @@ class SoftEngineBase : public Engine {
   virtual analysis::ModeRecord mode_record(const analysis::ModeRecorder& recorder) const = 0;
 };
 
+/// Whether make_soft_engine runs the engine on Kokkos::Serial: when the default execution space
+/// is a host space with one thread and the box is small (N below kSerialBelow). A one-thread
+/// OpenMP parallel region still costs libgomp's team start and a futex wake per kernel (strace:
+/// ~4 futex calls per step), which weighs on a small replicate box: Serial against one OpenMP
+/// thread, pinned, alternately (bench_soft --space auto/default): N = 782 1.43x, N = 2000
+/// 1.17-1.22x, N = 4096 and 8192 equal within the noise, N = 32 768 0.94-0.97x.
+constexpr long kSerialBelow = 16384;
+inline bool soft_engine_runs_serial(long n_particles) {
+#if defined(KOKKOS_ENABLE_SERIAL)
+  using DefaultMem = Kokkos::DefaultExecutionSpace::memory_space;
+  return Kokkos::SpaceAccessibility<Kokkos::HostSpace, DefaultMem>::accessible &&
+         Kokkos::DefaultExecutionSpace().concurrency() == 1 && n_particles < kSerialBelow;
+#else
+  (void)n_particles;
+  return false;
+#endif
+}
+
 template <class ExecSpace>
 class SoftEngine final : public SoftEngineBase {
  public:
