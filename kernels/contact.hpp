@@ -49,6 +49,11 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   PairTables<MemSpace> pairs;
   Kokkos::View<int*, MemSpace> first, second;
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
+  /// Touched list (empty Views: not kept): every particle that gets a force is appended once to
+  /// `touched` (flag 0 -> 1; the count in `touched_count`).
+  Kokkos::View<int*, MemSpace> flag, touched;
+  Kokkos::View<int, MemSpace> touched_count;
+  bool mark = false;
   double L, invL, dt, half;
   double near2;    ///< (1.01 dt/2)^2: the square of h / |dv| in the touch test
   double h_bound;  ///< upper bound on h = 1.01 |dv| dt/2 over all pairs (+inf: none known)
@@ -86,6 +91,15 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     sums[S * S] += energy_sum;
     sums[S * S + 1] += virial_sum;
     if (worst > 0) Kokkos::atomic_fetch_max(&max_overlap(), worst);
+  }
+
+  KOKKOS_INLINE_FUNCTION void touch(const int i) const {
+    if (Atomic) {
+      if (Kokkos::atomic_exchange(&flag(i), 1) == 0) touched(Kokkos::atomic_fetch_add(&touched_count(), 1)) = i;
+    } else if (flag(i) == 0) {
+      flag(i) = 1;
+      touched(touched_count()++) = i;
+    }
   }
 
   KOKKOS_INLINE_FUNCTION void pair(const int i, const int j, const int si, const int sj, const double sig,
@@ -136,6 +150,10 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       fx(j) -= gx;
       fy(j) -= gy;
       fz(j) -= gz;
+    }
+    if (mark) {
+      touch(i);
+      touch(j);
     }
     if (delta <= 0) return;
     const double ov = delta / sig;
@@ -287,6 +305,168 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
   const auto kinetic = Kokkos::subview(sums, std::make_pair(ko, count));
   Kokkos::parallel_reduce("granmix::soft::accelerations",
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (a.n + a.chunk - 1) / a.chunk), a, kinetic);
+}
+
+/// The touched lists of the soft engine's step: the particles that got a force at the last step
+/// (`last`, `last_count` of them, covered by `last_launch` work items) and those that get one in
+/// this step (`next`, appended by the pair pass; `flag` is zero between steps).
+template <class MemSpace>
+struct TouchedLists {
+  Kokkos::View<int*, MemSpace> flag, last, next;
+  Kokkos::View<int, MemSpace> last_count, next_count;
+  int last_launch = 0;
+};
+
+/// Every particle counts as touched at the last step (after the setup's full force pass).
+template <class ExecSpace, class MemSpace>
+void touch_all(const ExecSpace& exec, TouchedLists<MemSpace>& tl, int n) {
+  const auto last = tl.last;
+  Kokkos::parallel_for(
+      "granmix::soft::touch_all", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) { last(i) = i; });
+  Kokkos::deep_copy(exec, tl.last_count, n);
+  Kokkos::deep_copy(exec, tl.next_count, 0);
+  tl.last_launch = n;
+}
+
+/// Per touched particle list(t), t < count(): a = f/m (the new accelerations), f and the flag
+/// reset to zero, and the change the completion u = v + a kin_half makes to the kinetic sums
+/// (m |u|^2 - m |v|^2 and m (u - v) per species, in the kinetic layout of contact_sum_count).
+template <class PosView, class SpeciesView, class MassView, class MemSpace>
+struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace>> {
+  PosView vx, vy, vz, ax, ay, az, fx, fy, fz;
+  SpeciesView species;
+  MassView mass;
+  Kokkos::View<int*, MemSpace> list, flag;
+  Kokkos::View<int, MemSpace> count;
+  double kin_half;
+  int S;
+
+  TouchedAccelerations(unsigned n) : ArraySum<TouchedAccelerations>(n) {}
+
+  KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* ks) const {
+    if (t >= count()) return;
+    const int i = list(t), sp = species(i);
+    const double m = mass(sp), inv_m = 1.0 / m;
+    const double aix = fx(i) * inv_m, aiy = fy(i) * inv_m, aiz = fz(i) * inv_m;
+    ax(i) = aix;
+    ay(i) = aiy;
+    az(i) = aiz;
+    fx(i) = 0.0;
+    fy(i) = 0.0;
+    fz(i) = 0.0;
+    flag(i) = 0;
+    const double vxi = vx(i), vyi = vy(i), vzi = vz(i);
+    const double dx = aix * kin_half, dy = aiy * kin_half, dz = aiz * kin_half;
+    // |v + d|^2 - |v|^2 = d (2 v + d), exactly the change, without cancelling two large terms.
+    ks[sp] += m * (dx * (2.0 * vxi + dx) + dy * (2.0 * vyi + dy) + dz * (2.0 * vzi + dz));
+    ks[S + 3 * sp + 0] += m * dx;
+    ks[S + 3 * sp + 1] += m * dy;
+    ks[S + 3 * sp + 2] += m * dz;
+  }
+};
+
+/// The contact forces of one step of the soft engine (the step path of contact_forces): the pair
+/// pass appends every particle that gets a force to tl.next; then a* are zeroed at tl.last (or
+/// everywhere with `zero_all`, after a rebuild permuted them), and only the tl.next particles get
+/// new accelerations, f reset, and the kinetic-sum changes of their completion (the kinetic sums
+/// of v itself come from kick_drift/touched_kick; finalize_step adds them). Returns the number of
+/// work items that cover tl.next (its count where the host can read it, else a bound).
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
+int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
+                        const PosView& vx, const PosView& vy, const PosView& vz, const PosView& ax,
+                        const PosView& ay, const PosView& az, const PosView& fx, const PosView& fy,
+                        const PosView& fz, const SpeciesView& species, const MassView& mass,
+                        const PairTables<MemSpace>& pairs, const PairList<MemSpace>& list,
+                        const Kokkos::View<double, MemSpace>& max_overlap, double L, double dt, int S,
+                        const SumView& sums, double kin_half, double vmax, double travel,
+                        const TouchedLists<MemSpace>& tl, bool zero_all) {
+  const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
+#if defined(KOKKOS_ENABLE_SERIAL)
+  constexpr bool atomic = !std::is_same<ExecSpace, Kokkos::Serial>::value;
+#else
+  constexpr bool atomic = true;
+#endif
+  PairForces<PosView, SpeciesView, MemSpace, atomic> f(ko);
+  f.x = x;
+  f.y = y;
+  f.z = z;
+  f.vx = vx;
+  f.vy = vy;
+  f.vz = vz;
+  f.ax = ax;
+  f.ay = ay;
+  f.az = az;
+  f.fx = fx;
+  f.fy = fy;
+  f.fz = fz;
+  f.half = 0.5 * dt;
+  f.near2 = (0.505 * dt) * (0.505 * dt);
+  f.h_bound = 1.01 * dt * vmax * (1.0 + 1e-9);
+  f.species = species;
+  f.pairs = pairs;
+  f.first = list.first;
+  f.second = list.second;
+  f.max_overlap = max_overlap;
+  f.flag = tl.flag;
+  f.touched = tl.next;
+  f.touched_count = tl.next_count;
+  f.mark = true;
+  f.L = L;
+  f.invL = 1.0 / L;
+  f.dt = dt;
+  f.S = S;
+  const double reach = 2.0 * travel + f.h_bound + 1e-9 * L;  // as in contact_forces
+  f.n = list.active(reach);
+  f.chunk = host_chunk<ExecSpace>();
+  const auto contact = Kokkos::subview(sums, std::make_pair(0u, ko));
+  Kokkos::parallel_reduce("granmix::soft::pair_forces",
+                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, contact);
+  if (zero_all) {
+    Kokkos::deep_copy(exec, ax, 0.0);
+    Kokkos::deep_copy(exec, ay, 0.0);
+    Kokkos::deep_copy(exec, az, 0.0);
+  } else {
+    const auto last = tl.last;
+    const auto last_count = tl.last_count;
+    Kokkos::parallel_for(
+        "granmix::soft::zero_touched", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.last_launch),
+        KOKKOS_LAMBDA(const int t) {
+          if (t >= last_count()) return;
+          const int i = last(t);
+          ax(i) = 0.0;
+          ay(i) = 0.0;
+          az(i) = 0.0;
+        });
+  }
+  int launch;
+  if (Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible) {
+    exec.fence();
+    launch = tl.next_count.data()[0];
+  } else {  // a particle is touched only through a visited pair: at most two per pair
+    const long bound = 2L * f.n;
+    launch = static_cast<int>(bound < static_cast<long>(x.extent(0)) ? bound : static_cast<long>(x.extent(0)));
+  }
+  TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace> a(count - ko);
+  a.vx = vx;
+  a.vy = vy;
+  a.vz = vz;
+  a.ax = ax;
+  a.ay = ay;
+  a.az = az;
+  a.fx = fx;
+  a.fy = fy;
+  a.fz = fz;
+  a.species = species;
+  a.mass = mass;
+  a.list = tl.next;
+  a.flag = tl.flag;
+  a.count = tl.next_count;
+  a.kin_half = kin_half;
+  a.S = S;
+  const auto kinetic = Kokkos::subview(sums, std::make_pair(ko, count));
+  Kokkos::parallel_reduce("granmix::soft::touched_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, launch), a,
+                          kinetic);
+  return launch;
 }
 
 /// Smallest r_ij - sigma_ij (length) over the pairs of the list (+1e300 if it is empty):

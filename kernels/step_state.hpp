@@ -8,6 +8,7 @@
 #include <Kokkos_Core.hpp>
 
 #include "kernels/contact.hpp"
+#include "kernels/integrate.hpp"
 
 namespace granmix::kernels {
 
@@ -21,13 +22,20 @@ struct SoftState {
 /// contacts, the virial, tau (nu_H = nuH_coef sqrt(T), d tau = nu_H dt / 2), the unscaled and the
 /// scaled time; it stores the elastic energy and, with `rescale` and T > 0, the next rescaling
 /// factor sqrt(T0/T) (and ln(T/T0) into kLnRatio), 1 otherwise.
+/// `step`: when not empty, two step-sum blocks (integrate.hpp: kick_drift's and touched_kick's)
+/// whose kinetic sums are first added to those of `sums` (which then hold only the changes of the
+/// touched particles' completion), so that `sums` holds the whole kinetic sums afterwards.
 template <class ExecSpace, class MemSpace>
 void finalize_step(const ExecSpace& exec, const Kokkos::View<double*, MemSpace>& state,
                    const Kokkos::View<double*, MemSpace>& sums, int S, double N, double T0, double nuH_coef,
-                   double dt, bool rescale) {
+                   double dt, bool rescale, const Kokkos::View<double*, MemSpace>& step = {}) {
   const int ko = static_cast<int>(kinetic_sum_offset(S));
+  const int block = static_cast<int>(step_sum_count(S));
+  const bool add = step.extent(0) >= static_cast<std::size_t>(2 * block);
   Kokkos::parallel_for(
       "granmix::soft::finalize", Kokkos::RangePolicy<ExecSpace>(exec, 0, 1), KOKKOS_LAMBDA(const int) {
+        if (add)
+          for (int k = 0; k < 4 * S; ++k) sums(ko + k) += step(1 + k) + step(block + 1 + k);
         double ke = 0;
         for (int s = 0; s < S; ++s) ke += sums(ko + s);
         const double T = ke / (3.0 * N);

@@ -149,3 +149,48 @@ TEST(SoftCollision, ElasticEnergyConserved) {
   // measured -4.4e-5 relative over 1e5 steps (250 particles, 35 cpp). The bound 2e-4 is ~5x that.
   EXPECT_LT(std::abs(e1 - e0), 2e-4 * e0) << "e0 " << e0 << " e1 " << e1;
 }
+
+// The kinetic sums are kept incrementally (every particle's s v in kick_drift, then changes for
+// the particles with a force: touched_kick and the completion of the new accelerations). They
+// must equal the partial temperatures recomputed from the snapshot (full-step velocities
+// v + a dt/2 of every particle), with rescaling, over a run with many contacts at once (dense,
+// soft: overlap 0.05 keeps ~10 % of the particles in contact) and list rebuilds: a particle left
+// out of the touched list, or an acceleration not zeroed, would show as a mismatch of the order
+// of a contact's kinetic-energy change (~1e-3 of T per step); a particle with a force that missed
+// its kick would break momentum conservation. Round-off: sums of ~600 terms, 1e-12 relative.
+TEST(SoftCollision, IncrementalKineticSumsEqualSnapshot) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 2.0, 0.3, 0.7, 0.8, 0.9);
+  sc.engine.kind = "soft";
+  sc.engine.overlap = 0.05;
+  sc.engine.steps_per_contact = 20;
+  const auto box = granmix::core::box_for_count(sc.mixture, 600);
+  SoftEngine<TestExecSpace> e(sc, box, 21);
+  double worst = 0, worst_p = 0;
+  for (int k = 0; k < 40; ++k) {
+    e.step_n(25 + k);  // samples at different phases of the list's life
+    const auto o = e.observe();
+    const auto s = e.snapshot();
+    std::vector<double> ke(2, 0.0);
+    double P[3] = {0, 0, 0}, mv = 0;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+      const double m = s.mass[s.species[i]];
+      ke[s.species[i]] += m * (s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+      P[0] += m * s.vx[i];
+      P[1] += m * s.vy[i];
+      P[2] += m * s.vz[i];
+      mv += m * std::sqrt(s.vx[i] * s.vx[i] + s.vy[i] * s.vy[i] + s.vz[i] * s.vz[i]);
+    }
+    // Every pair force acts on both particles and every particle with a force gets its kicks:
+    // the total momentum (zero at the start) stays at round-off.
+    worst_p = std::max(worst_p, std::sqrt(P[0] * P[0] + P[1] * P[1] + P[2] * P[2]) / mv);
+    for (int sp = 0; sp < 2; ++sp) {
+      const double Ti = ke[sp] / (3.0 * box.N_i[sp]);
+      worst = std::max(worst, std::abs(o.T_i[sp] - Ti) / Ti);
+    }
+  }
+  EXPECT_GT(e.stats().list_builds, 5u);  // rebuild steps (the stale-list path) were crossed
+  EXPECT_GT(e.observe().cpp, 1.0);
+  EXPECT_LT(worst, 1e-12);
+  EXPECT_LT(worst_p, 1e-12);
+}

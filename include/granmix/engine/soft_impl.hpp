@@ -6,14 +6,18 @@
 /// this class: nvcc refuses an extended lambda in a private member function, and one in a member
 /// function may capture `this` (a host pointer on the device); kernels are free functions.
 ///
-/// Step: kick_drift (the previous step's second half-kick, the rescaling factor of the last step,
-/// this step's first half-kick and the drift, in one pass) -> neighbour list rebuilt when a
-/// particle moved more than skin/2 (the particles are then permuted into cell order, so that
-/// neighbours are close in memory, and the half list is ordered by the pairs' gaps) ->
-/// contact_forces (the pairs that may be near contact, then per particle the accelerations and
-/// the kinetic sums of the completed velocities) -> a one-thread "finalize" kernel that accumulates contacts,
-/// clocks and the next rescaling factor on the device. The host reads one scalar per step (the
-/// largest displacement) and the state View at checks and samples.
+/// Step: kick_drift (every particle: v <- s v with the last step's rescaling factor s, and the
+/// drift) and touched_kick (only the particles that had a force at the last step: the rest of the
+/// previous step's second half-kick and this step's first one), both with the kinetic sums of the
+/// new v -> neighbour list rebuilt when a particle moved more than skin/2 (the particles are then
+/// permuted into cell order, so that neighbours are close in memory, and the half list is ordered
+/// by the pairs' gaps) -> contact_forces_step (the pairs that may be near contact, which append
+/// every particle they push to the touched list; then the accelerations of the last and the new
+/// touched particles and the kinetic-sum changes of the completion) -> a one-thread "finalize"
+/// kernel that accumulates contacts, clocks and the next rescaling factor on the device. Only
+/// kick_drift streams every particle (x and v). The host reads two scalars per step (the largest
+/// |v|^2 of the two kick passes) and, on host backends, the touched count; the state View at
+/// checks and samples.
 ///
 /// Storage order: the per-particle Views are in the bin order of the last rebuild; id_ maps a
 /// slot to the particle's original index, and snapshot() and error messages use the original
@@ -342,6 +346,12 @@ class SoftEngine final : public SoftEngineBase {
     }
     state_ = Vec("granmix::soft::state", SoftState::kContacts + S_ * S_);
     sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
+    step_sums_ = Vec("granmix::soft::step_sums", 2 * kernels::step_sum_count(S_));
+    touched_.flag = Kokkos::View<int*, Mem>("granmix::soft::touched_flag", N_);
+    touched_.last = Kokkos::View<int*, Mem>("granmix::soft::touched_last", N_);
+    touched_.next = Kokkos::View<int*, Mem>("granmix::soft::touched_next", N_);
+    touched_.last_count = Kokkos::View<int, Mem>("granmix::soft::touched_last_count");
+    touched_.next_count = Kokkos::View<int, Mem>("granmix::soft::touched_next_count");
     max_overlap_ = Kokkos::View<double, Mem>("granmix::soft::max_overlap");
     {
       auto h = Kokkos::create_mirror_view(state_);
@@ -354,9 +364,9 @@ class SoftEngine final : public SoftEngineBase {
     nuH_coef_ = 16.0 * std::sqrt(M_PI) / 5.0 * n * m.sigma_ref() * m.sigma_ref() / std::sqrt(m.mbar());
     elastic_ = m.elastic();
     rebuild();
-    forces(0.0);  // v holds the full-step initial velocities: kinetic sums of v itself
+    forces_setup();  // v holds the full-step initial velocities: kinetic sums of v itself
     v_offset_ = 0.0;
-    finalize(0.0);
+    finalize(0.0, false);
     energy0_ = total_energy();
     contacts_at_start_.assign(S_ * S_, 0.0);
   }
@@ -399,23 +409,37 @@ class SoftEngine final : public SoftEngineBase {
     std::swap(c, bz_);
   }
 
-  void forces(double kin_half, double vmax = std::numeric_limits<double>::infinity()) {
-    // a* hold the previous accelerations (they predict the dashpot velocity) and become the new
-    // ones; b* accumulate the pair forces (zero before and after). Only the pairs whose gap at
-    // the last build was below 2 travel_ + h can be near contact (kernels/contact.hpp).
+  /// The forces at setup (every pair, every particle; v holds full-step velocities, so the
+  /// kinetic sums are those of v itself). Afterwards every particle counts as touched, so the
+  /// first step kicks all of them.
+  void forces_setup() {
     kernels::contact_forces(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, species_, mass_, pairs_,
-                            list_, max_overlap_, L_, dt_, S_, sums_, kin_half, vmax, travel_);
+                            list_, max_overlap_, L_, dt_, S_, sums_, 0.0);
+    kernels::touch_all(exec_, touched_, N_);
   }
 
   /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
-  void finalize(double dt) {
+  void finalize(double dt, bool with_step_sums) {
     kernels::finalize_step(exec_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt,
-                           rescale_ && !equilibrating_);
+                           rescale_ && !equilibrating_, with_step_sums ? step_sums_ : Vec());
   }
 
   void step() {
-    const double u2 = kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, state_, SoftState::kScale,
-                                          dt_, L_, v_offset_);
+    // Pass 1 (every particle: v <- s v, x <- x + v dt) and pass 2 (the particles that had a force
+    // at the last step: the rest of both half-kicks), each into its block of step_sums_.
+    const unsigned block = kernels::step_sum_count(S_);
+    const auto kick = Kokkos::subview(step_sums_, std::make_pair(0u, block));
+    const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
+    kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, species_, mass_, state_, SoftState::kScale, dt_, L_, S_,
+                        kick);
+    kernels::touched_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_, SoftState::kScale,
+                          touched_.last, touched_.last_count, touched_.last_launch, dt_, L_, v_offset_, S_, post);
+    double u2;
+    {
+      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), step_sums_);
+      const double a = h(0), b = h(block);
+      u2 = (a != a || b != b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
+    }
     v_offset_ = 0.5 * dt_;
     ++steps_;
     // No particle moved farther than travel_ (the sum over steps of the largest |v| dt) since the
@@ -428,9 +452,21 @@ class SoftEngine final : public SoftEngineBase {
       throw core::RunError("soft engine: a particle may have moved " + num(travel_) + " > skin " + num(skin_) +
                            " between neighbour-list rebuilds at step " + std::to_string(steps_) +
                            "; raise engine.steps_per_contact or engine.skin");
-    if (2.0 * travel_ > skin_) rebuild();
-    forces(0.5 * dt_, std::sqrt(u2));
-    finalize(dt_);
+    const bool rebuilt = 2.0 * travel_ > skin_;
+    if (rebuilt) rebuild();
+    // a* hold the previous accelerations (they predict the dashpot velocity) and become the new
+    // ones; b* accumulate the pair forces (zero before and after). Only the pairs whose gap at
+    // the last build was below 2 travel_ + h can be near contact (kernels/contact.hpp). After a
+    // rebuild the last touched list is stale (the particles were permuted): a* are zeroed whole.
+    const int launch = kernels::contact_forces_step(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
+                                                    species_, mass_, pairs_, list_, max_overlap_, L_, dt_, S_, sums_,
+                                                    0.5 * dt_, std::sqrt(u2), travel_, touched_, rebuilt);
+    finalize(dt_, true);
+    // This step's touched list is the next step's last one.
+    std::swap(touched_.last, touched_.next);
+    std::swap(touched_.last_count, touched_.next_count);
+    touched_.last_launch = launch;
+    Kokkos::deep_copy(exec_, touched_.next_count, 0);
   }
 
   std::vector<double> host_state() const {
@@ -579,6 +615,8 @@ class SoftEngine final : public SoftEngineBase {
   kernels::PairTables<Mem> pairs_;
   kernels::CellBins<Mem> bins_;
   kernels::PairList<Mem> list_;
+  kernels::TouchedLists<Mem> touched_;
+  Vec step_sums_;  ///< two step-sum blocks (kick_drift's, touched_kick's)
   std::uint64_t steps_ = 0, builds_ = 0;
   std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
   double max_overlap_seen_ = 0, wall_ = 0, energy0_ = 0, energy_tolerance_ = 1e-3;
