@@ -2,7 +2,7 @@
 // Scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
 // Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
-//                   [--shells 4] [--mode-calls 20] [--space auto|default]
+//                   [--shells 4] [--mode-calls 20] [--space auto|default|serial]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
 // equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   {
     long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
     double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
-    std::string space = "auto";            // auto: as make_soft_engine; default: Kokkos's default space
+    std::string space = "auto";  // auto: as make_soft_engine; default: Kokkos's default space; serial
     for (int i = 1; i + 1 < argc; ++i) {
       if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--size-ratio")) size_ratio = std::atof(argv[++i]);
@@ -71,9 +71,8 @@ int main(int argc, char** argv) {
     if (skin >= 0) sc.engine.skin = skin;
     const auto box = granmix::core::box_for_count(sc.mixture, N);
     const long rss_before = peak_rss_bytes();
-    // The engine on the space make_soft_engine picks (Serial for one host thread and a small
-    // box), or on
-    // Kokkos's default space (--space default), to measure what that choice is worth.
+    // The engine on the space make_soft_engine picks (Serial for one host thread), on Kokkos's
+    // default space (--space default) or on Serial (--space serial), to measure that choice.
     auto run = [&](auto tag) {
       using Space = decltype(tag);
       granmix::engine::SoftEngine<Space> e(sc, box, 1);
@@ -130,7 +129,7 @@ int main(int argc, char** argv) {
   
     };
 #if defined(KOKKOS_ENABLE_SERIAL)
-    if (space == "auto" && granmix::engine::soft_engine_runs_serial(box.N)) {
+    if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial())) {
       run(Kokkos::Serial());
     } else {
       run(Kokkos::DefaultExecutionSpace());

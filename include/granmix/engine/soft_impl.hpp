@@ -56,19 +56,17 @@ class SoftEngineBase : public Engine {
 };
 
 /// Whether make_soft_engine runs the engine on Kokkos::Serial: when the default execution space
-/// is a host space with one thread and the box is small (N below kSerialBelow). A one-thread
-/// OpenMP parallel region still costs libgomp's team start and a futex wake per kernel (strace:
-/// ~4 futex calls per step), which weighs on a small replicate box: Serial against one OpenMP
-/// thread, pinned, alternately (bench_soft --space auto/default): N = 782 1.43x, N = 2000
-/// 1.17-1.22x, N = 4096 and 8192 equal within the noise, N = 32 768 0.94-0.97x.
-constexpr long kSerialBelow = 16384;
-inline bool soft_engine_runs_serial(long n_particles) {
+/// is a host space with one thread. A one-thread OpenMP parallel region still costs libgomp's team
+/// start and a futex wake per kernel (strace: ~4 futex calls per step), and Serial adds with plain
+/// instructions instead of atomics. Serial against one OpenMP thread, pinned, alternately
+/// (bench_soft --space serial/default): N = 782 1.8-1.9x, 16 000 1.17x, 32 768 1.12-1.15x,
+/// 262 144 1.10-1.13x.
+inline bool soft_engine_runs_serial() {
 #if defined(KOKKOS_ENABLE_SERIAL)
   using DefaultMem = Kokkos::DefaultExecutionSpace::memory_space;
   return Kokkos::SpaceAccessibility<Kokkos::HostSpace, DefaultMem>::accessible &&
-         Kokkos::DefaultExecutionSpace().concurrency() == 1 && n_particles < kSerialBelow;
+         Kokkos::DefaultExecutionSpace().concurrency() == 1;
 #else
-  (void)n_particles;
   return false;
 #endif
 }
