@@ -230,23 +230,28 @@ struct Accelerations : ArraySum<Accelerations<PosView, SpeciesView, MassView>> {
   }
 };
 
-/// The contact forces of one step. On entry a* hold the previous accelerations (they predict the
-/// dashpot velocity) and the accumulators f* are zero; on exit a* hold the new accelerations and
-/// f* are zero again. The contact and kinetic sums go to `sums` (a device View of
-/// contact_sum_count(S) doubles; no host copy). `kin_half`: see contact_sum_count (0 by default:
-/// the sums are those of v itself). `vmax`: an upper bound on |v| over all particles (kick_drift
-/// returns it squared), which lets most pairs be skipped on their positions alone; by default
-/// none is assumed. `travel`: an upper bound on any particle's displacement since the list was
-/// built, which restricts the pass to the pairs that may be near contact (by default all).
-template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
-void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
-                    const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
-                    const PosView& fx, const PosView& fy, const PosView& fz, const SpeciesView& species,
-                    const MassView& mass, const PairTables<MemSpace>& pairs, const PairList<MemSpace>& list,
-                    const Kokkos::View<double, MemSpace>& max_overlap, double L, double dt, int S, const SumView& sums,
-                    double kin_half = 0.0, double vmax = std::numeric_limits<double>::infinity(),
-                    double travel = std::numeric_limits<double>::infinity()) {
-  const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
+/// The touched lists of the soft engine's step: the particles that got a force at the last step
+/// (`last`, `last_count` of them, covered by `last_launch` work items) and those that get one in
+/// this step (`next`, appended by the pair pass; `flag` is zero between steps).
+template <class MemSpace>
+struct TouchedLists {
+  Kokkos::View<int*, MemSpace> flag, last, next;
+  Kokkos::View<int, MemSpace> last_count, next_count;
+  int last_launch = 0;
+};
+
+/// Pass 1 of contact_forces and contact_forces_step: builds and launches PairForces over the
+/// pairs that may be near contact, the contact sums into sums[0, kinetic_sum_offset(S)); with
+/// `touched`, every particle that gets a force is appended to touched->next. Returns the number
+/// of pairs visited.
+template <class ExecSpace, class PosView, class SpeciesView, class MemSpace, class SumView>
+int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
+              const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
+              const PosView& fx, const PosView& fy, const PosView& fz, const SpeciesView& species,
+              const PairTables<MemSpace>& pairs, const PairList<MemSpace>& list,
+              const Kokkos::View<double, MemSpace>& max_overlap, double L, double dt, int S, const SumView& sums,
+              double vmax, double travel, const TouchedLists<MemSpace>* touched) {
+  const unsigned ko = kinetic_sum_offset(S);
 #if defined(KOKKOS_ENABLE_SERIAL)
   constexpr bool atomic = !std::is_same<ExecSpace, Kokkos::Serial>::value;
 #else
@@ -274,6 +279,12 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
   f.first = list.first;
   f.second = list.second;
   f.max_overlap = max_overlap;
+  if (touched) {
+    f.flag = touched->flag;
+    f.touched = touched->next;
+    f.touched_count = touched->next_count;
+    f.mark = true;
+  }
   f.L = L;
   f.invL = 1.0 / L;
   f.dt = dt;
@@ -286,6 +297,28 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
   const auto contact = Kokkos::subview(sums, std::make_pair(0u, ko));
   Kokkos::parallel_reduce("granmix::soft::pair_forces",
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, contact);
+  return f.n;
+}
+
+/// The contact forces of one step. On entry a* hold the previous accelerations (they predict the
+/// dashpot velocity) and the accumulators f* are zero; on exit a* hold the new accelerations and
+/// f* are zero again. The contact and kinetic sums go to `sums` (a device View of
+/// contact_sum_count(S) doubles; no host copy). `kin_half`: see contact_sum_count (0 by default:
+/// the sums are those of v itself). `vmax`: an upper bound on |v| over all particles (kick_drift
+/// returns it squared), which lets most pairs be skipped on their positions alone; by default
+/// none is assumed. `travel`: an upper bound on any particle's displacement since the list was
+/// built, which restricts the pass to the pairs that may be near contact (by default all).
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
+void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
+                    const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
+                    const PosView& fx, const PosView& fy, const PosView& fz, const SpeciesView& species,
+                    const MassView& mass, const PairTables<MemSpace>& pairs, const PairList<MemSpace>& list,
+                    const Kokkos::View<double, MemSpace>& max_overlap, double L, double dt, int S, const SumView& sums,
+                    double kin_half = 0.0, double vmax = std::numeric_limits<double>::infinity(),
+                    double travel = std::numeric_limits<double>::infinity()) {
+  const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
+  pair_pass(exec, x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz, species, pairs, list, max_overlap, L, dt, S, sums, vmax,
+            travel, static_cast<const TouchedLists<MemSpace>*>(nullptr));
   Accelerations<PosView, SpeciesView, MassView> a(count - ko);
   a.vx = vx;
   a.vy = vy;
@@ -307,15 +340,6 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (a.n + a.chunk - 1) / a.chunk), a, kinetic);
 }
 
-/// The touched lists of the soft engine's step: the particles that got a force at the last step
-/// (`last`, `last_count` of them, covered by `last_launch` work items) and those that get one in
-/// this step (`next`, appended by the pair pass; `flag` is zero between steps).
-template <class MemSpace>
-struct TouchedLists {
-  Kokkos::View<int*, MemSpace> flag, last, next;
-  Kokkos::View<int, MemSpace> last_count, next_count;
-  int last_launch = 0;
-};
 
 /// Every particle counts as touched at the last step (after the setup's full force pass).
 template <class ExecSpace, class MemSpace>
@@ -381,46 +405,8 @@ int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& 
                         const SumView& sums, double kin_half, double vmax, double travel,
                         const TouchedLists<MemSpace>& tl, bool zero_all) {
   const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
-#if defined(KOKKOS_ENABLE_SERIAL)
-  constexpr bool atomic = !std::is_same<ExecSpace, Kokkos::Serial>::value;
-#else
-  constexpr bool atomic = true;
-#endif
-  PairForces<PosView, SpeciesView, MemSpace, atomic> f(ko);
-  f.x = x;
-  f.y = y;
-  f.z = z;
-  f.vx = vx;
-  f.vy = vy;
-  f.vz = vz;
-  f.ax = ax;
-  f.ay = ay;
-  f.az = az;
-  f.fx = fx;
-  f.fy = fy;
-  f.fz = fz;
-  f.half = 0.5 * dt;
-  f.near2 = (0.505 * dt) * (0.505 * dt);
-  f.h_bound = 1.01 * dt * vmax * (1.0 + 1e-9);
-  f.species = species;
-  f.pairs = pairs;
-  f.first = list.first;
-  f.second = list.second;
-  f.max_overlap = max_overlap;
-  f.flag = tl.flag;
-  f.touched = tl.next;
-  f.touched_count = tl.next_count;
-  f.mark = true;
-  f.L = L;
-  f.invL = 1.0 / L;
-  f.dt = dt;
-  f.S = S;
-  const double reach = 2.0 * travel + f.h_bound + 1e-9 * L;  // as in contact_forces
-  f.n = list.active(reach);
-  f.chunk = host_chunk<ExecSpace>();
-  const auto contact = Kokkos::subview(sums, std::make_pair(0u, ko));
-  Kokkos::parallel_reduce("granmix::soft::pair_forces",
-                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, contact);
+  const int visited = pair_pass(exec, x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz, species, pairs, list, max_overlap, L,
+                                dt, S, sums, vmax, travel, &tl);
   if (zero_all) {
     Kokkos::deep_copy(exec, ax, 0.0);
     Kokkos::deep_copy(exec, ay, 0.0);
@@ -443,7 +429,7 @@ int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& 
     exec.fence();
     launch = tl.next_count.data()[0];
   } else {  // a particle is touched only through a visited pair: at most two per pair
-    const long bound = 2L * f.n;
+    const long bound = 2L * visited;
     launch = static_cast<int>(bound < static_cast<long>(x.extent(0)) ? bound : static_cast<long>(x.extent(0)));
   }
   TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace> a(count - ko);

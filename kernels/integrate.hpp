@@ -35,35 +35,11 @@ namespace granmix::kernels {
 /// layout (S sums of m |v|^2, then 3 S momentum components).
 inline unsigned step_sum_count(int S) { return static_cast<unsigned>(1 + 4 * S); }
 
-/// Array reduction whose slot 0 is a max that keeps a NaN, the rest sums.
-template <class Derived>
-struct MaxThenSums {
-  using value_type = double[];
-  unsigned value_count;
-  explicit MaxThenSums(unsigned n) : value_count(n) {}
-  KOKKOS_FORCEINLINE_FUNCTION void operator()(const int i, value_type s) const {
-    static_cast<const Derived*>(this)->contribute(i, s);
-  }
-  KOKKOS_INLINE_FUNCTION void init(value_type s) const {
-    for (unsigned k = 0; k < value_count; ++k) s[k] = 0.0;
-  }
-  KOKKOS_INLINE_FUNCTION void join(value_type d, const value_type s) const {
-    d[0] = (s[0] > d[0] || s[0] != s[0]) ? s[0] : d[0];
-    for (unsigned k = 1; k < value_count; ++k) d[k] += s[k];
-  }
-#if KOKKOS_VERSION < 40000
-  KOKKOS_INLINE_FUNCTION void join(volatile value_type d, const volatile value_type s) const {
-    d[0] = (s[0] > d[0] || s[0] != s[0]) ? s[0] : d[0];
-    for (unsigned k = 1; k < value_count; ++k) d[k] += s[k];
-  }
-#endif
-};
-
 /// Pass 1 of a step, every particle: v <- s v, x <- x + v dt (wrapped); the largest |v|^2 and
 /// the per-species kinetic sums of the new v. Particles are in bin order, species by species, so
 /// a work item of `chunk` particles holds one species (rarely two: then it takes the slow path).
 template <class PosView, class SpeciesView, class MassView, class MemSpace>
-struct KickDrift : MaxThenSums<KickDrift<PosView, SpeciesView, MassView, MemSpace>> {
+struct KickDrift : ArraySum<KickDrift<PosView, SpeciesView, MassView, MemSpace>, true> {
   PosView x, y, z, vx, vy, vz;
   SpeciesView species;
   MassView mass;
@@ -71,7 +47,7 @@ struct KickDrift : MaxThenSums<KickDrift<PosView, SpeciesView, MassView, MemSpac
   int scale_index, S, n, chunk;
   double dt, L;
 
-  KickDrift(unsigned count) : MaxThenSums<KickDrift>(count) {}
+  KickDrift(unsigned count) : ArraySum<KickDrift, true>(count) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
     const double s = state(scale_index);
@@ -169,7 +145,7 @@ void kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, const
 /// x += that dt (wrapped); into the step-sum block: the largest new |v|^2 and the change of the
 /// kinetic sums. `launch` >= count() work items are started (the host may not know count).
 template <class PosView, class SpeciesView, class MassView, class MemSpace>
-struct TouchedKick : MaxThenSums<TouchedKick<PosView, SpeciesView, MassView, MemSpace>> {
+struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpace>, true> {
   PosView x, y, z, vx, vy, vz, ax, ay, az;
   SpeciesView species;
   MassView mass;
@@ -179,7 +155,7 @@ struct TouchedKick : MaxThenSums<TouchedKick<PosView, SpeciesView, MassView, Mem
   int scale_index, S;
   double dt, L, complete;
 
-  TouchedKick(unsigned n) : MaxThenSums<TouchedKick>(n) {}
+  TouchedKick(unsigned n) : ArraySum<TouchedKick, true>(n) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
     if (t >= count()) return;

@@ -292,6 +292,8 @@ struct PairList {
   Kokkos::View<int*, MemSpace> first, second; ///< pair p = (first(p), second(p)), gap order
   Kokkos::View<int*, MemSpace> bucket;        ///< scratch: the bucket of each row entry
   Kokkos::View<int*, MemSpace> counts;        ///< scratch: per (bucket, chunk of rows) counts, then offsets
+  Kokkos::View<int[kBuckets], MemSpace> ends{"granmix::soft::pair_bucket_ends"};  ///< bucket ends (device)
+  typename Kokkos::View<int[kBuckets], MemSpace>::HostMirror ends_host = Kokkos::create_mirror_view(ends);
   int bucket_end[kBuckets] = {};              ///< host: pairs [0, bucket_end[b]) have build gap < (b + 1) width
   double width = 0;                           ///< bucket width (length)
   int total = 0;                              ///< pairs
@@ -370,12 +372,12 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
           }
       });
   // Bucket ends: the offset of bucket k + 1's first chunk (K small values to the host).
-  Kokkos::View<int[K], MemSpace> ends("granmix::soft::pair_bucket_ends");
+  const auto ends = pl.ends;
   Kokkos::parallel_for(
       "granmix::soft::pair_bucket_ends", Kokkos::RangePolicy<ExecSpace>(exec, 0, K),
       KOKKOS_LAMBDA(const int k) { ends(k) = counts((k + 1) * C); });
-  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ends);
-  for (int k = 0; k < K; ++k) pl.bucket_end[k] = h(k);
+  Kokkos::deep_copy(pl.ends_host, ends);  // one small copy per build, into a mirror made once
+  for (int k = 0; k < K; ++k) pl.bucket_end[k] = pl.ends_host(k);
 }
 
 }  // namespace granmix::kernels

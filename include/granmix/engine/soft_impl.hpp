@@ -345,6 +345,7 @@ class SoftEngine final : public SoftEngineBase {
     state_ = Vec("granmix::soft::state", SoftState::kContacts + S_ * S_);
     sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
     step_sums_ = Vec("granmix::soft::step_sums", 2 * kernels::step_sum_count(S_));
+    step_sums_host_ = Kokkos::create_mirror_view(step_sums_);
     touched_.flag = Kokkos::View<int*, Mem>("granmix::soft::touched_flag", N_);
     touched_.last = Kokkos::View<int*, Mem>("granmix::soft::touched_last", N_);
     touched_.next = Kokkos::View<int*, Mem>("granmix::soft::touched_next", N_);
@@ -432,12 +433,9 @@ class SoftEngine final : public SoftEngineBase {
                         kick);
     kernels::touched_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_, SoftState::kScale,
                           touched_.last, touched_.last_count, touched_.last_launch, dt_, L_, v_offset_, S_, post);
-    double u2;
-    {
-      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), step_sums_);
-      const double a = h(0), b = h(block);
-      u2 = (a != a || b != b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
-    }
+    Kokkos::deep_copy(step_sums_host_, step_sums_);  // the host mirror is made once, at setup
+    const double a = step_sums_host_(0), b = step_sums_host_(block);
+    const double u2 = (a != a || b != b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
     v_offset_ = 0.5 * dt_;
     ++steps_;
     // No particle moved farther than travel_ (the sum over steps of the largest |v| dt) since the
@@ -615,6 +613,7 @@ class SoftEngine final : public SoftEngineBase {
   kernels::PairList<Mem> list_;
   kernels::TouchedLists<Mem> touched_;
   Vec step_sums_;  ///< two step-sum blocks (kick_drift's, touched_kick's)
+  typename Vec::HostMirror step_sums_host_;
   std::uint64_t steps_ = 0, builds_ = 0;
   std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
   double max_overlap_seen_ = 0, wall_ = 0, energy0_ = 0, energy_tolerance_ = 1e-3;
