@@ -59,7 +59,7 @@ class SoftEngineBase : public Engine {
 /// is a host space with one thread. A one-thread OpenMP parallel region still costs libgomp's team
 /// start and a futex wake per kernel (strace: ~4 futex calls per step), and Serial adds with plain
 /// instructions instead of atomics. Serial against one OpenMP thread, pinned, alternately
-/// (bench_soft --space serial/default): N = 782 1.8-1.9x, 16 000 1.17x, 32 768 1.12-1.15x,
+/// (bench_soft --space serial/default): N = 782 1.8-1.9x, 16 000 1.16-1.18x, 32 768 1.11-1.15x,
 /// 262 144 1.10-1.13x.
 inline bool soft_engine_runs_serial() {
 #if defined(KOKKOS_ENABLE_SERIAL)
