@@ -304,8 +304,8 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
 /// dashpot velocity) and the accumulators f* are zero; on exit a* hold the new accelerations and
 /// f* are zero again. The contact and kinetic sums go to `sums` (a device View of
 /// contact_sum_count(S) doubles; no host copy). `kin_half`: see contact_sum_count (0 by default:
-/// the sums are those of v itself). `vmax`: an upper bound on |v| over all particles (kick_drift
-/// returns it squared), which lets most pairs be skipped on their positions alone; by default
+/// the sums are those of v itself). `vmax`: an upper bound on |v| over all particles (the engine
+/// keeps its square), which lets most pairs be skipped on their positions alone; by default
 /// none is assumed. `travel`: an upper bound on any particle's displacement since the list was
 /// built, which restricts the pass to the pairs that may be near contact (by default all).
 template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
@@ -393,7 +393,7 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
 /// pass appends every particle that gets a force to tl.next; then a* are zeroed at tl.last (or
 /// everywhere with `zero_all`, after a rebuild permuted them), and only the tl.next particles get
 /// new accelerations, f reset, and the kinetic-sum changes of their completion (the kinetic sums
-/// of v itself come from kick_drift/touched_kick; finalize_step adds them). Returns the number of
+/// of v itself are kept by the engine's step sums; finalize_step adds them). Returns the number of
 /// work items that cover tl.next (its count where the host can read it, else a bound).
 template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
 int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,

@@ -8,12 +8,17 @@
 ///   v <- s u + a dt/2 = s v + a (s complete + dt/2)   (s: the last step's rescaling factor)
 ///   x <- x + v dt, wrapped into [0, L)
 /// Only the particles of the touched list (those with a force at the last step) have a != 0, so
-/// the step is two passes: kick_drift over every particle streams x and v only (v <- s v,
-/// x <- x + v dt), and touched_kick adds a (s complete + dt/2) to v and its dt multiple to x for
-/// the touched ones. Both write into a step-sum View (step_sum_count(S) doubles): the largest
-/// |v|^2 (NaN if any is NaN or Inf; the host bounds every displacement since the last
-/// neighbour-list build by the sum of sqrt(max |v|^2) dt, the one scalar it reads every step) and
-/// the kinetic sums of the new v (kick_drift: of s v; touched_kick: the change its kick makes).
+/// the step is two passes: drift over every particle (v <- s v only when the run rescales,
+/// x <- x + v dt; no reduction, so it streams and vectorises), and touched_kick adds
+/// a (s complete + dt/2) to v and its dt multiple to x for the touched ones.
+/// The kinetic sums of v and a bound on the largest |v|^2 are kept, not recomputed: rescaling
+/// multiplies them by s^2 (the momentum sums by s) exactly, and only the touched particles change
+/// them otherwise. touched_kick writes its changes into a step-sum block (step_sum_count(S)
+/// doubles: the largest new |v|^2, NaN if any is NaN or Inf, then the changes of the kinetic
+/// sums); finalize_step (step_state.hpp) folds them into the kept block. velocity_sums recomputes
+/// the kept block exactly from every v (at each neighbour-list rebuild, so round-off and a
+/// stale bound never outlive a list). The host bounds every displacement since the last build by
+/// the sum over steps of sqrt(max(s^2 kept bound, touched max)) dt.
 #include <Kokkos_Core.hpp>
 #include <utility>
 
@@ -25,79 +30,60 @@
 #if defined(_OPENMP) && !defined(__CUDACC__)
 #define GRANMIX_KICK_DRIFT_SIMD \
   _Pragma("omp simd reduction(max : wc) reduction(+ : bad, ke, mx, my, mz)")
+#define GRANMIX_DRIFT_SIMD _Pragma("omp simd")
 #else
 #define GRANMIX_KICK_DRIFT_SIMD
+#define GRANMIX_DRIFT_SIMD
 #endif
 
 namespace granmix::kernels {
 
 /// Layout of a step-sum block: [0] largest |v|^2, then the kinetic sums in contact_forces'
-/// layout (S sums of m |v|^2, then 3 S momentum components).
+/// layout (S sums of m |v|^2, then 3 S momentum components). The engine's step-sum View holds
+/// two blocks (the kept one, touched_kick's changes) and one slot: the rescaling factor the next
+/// drift applies (step_scale_slot), so the host reads all it needs per step in one copy.
 inline unsigned step_sum_count(int S) { return static_cast<unsigned>(1 + 4 * S); }
+inline unsigned step_scale_slot(int S) { return 2 * step_sum_count(S); }
 
-/// Pass 1 of a step, every particle: v <- s v, x <- x + v dt (wrapped); the largest |v|^2 and
-/// the per-species kinetic sums of the new v. Particles are in bin order, species by species, so
-/// a work item of `chunk` particles holds one species (rarely two: then it takes the slow path).
-template <class PosView, class SpeciesView, class MassView, class MemSpace>
-struct KickDrift : ArraySum<KickDrift<PosView, SpeciesView, MassView, MemSpace>, true> {
-  PosView x, y, z, vx, vy, vz;
+/// The kept block of a step-sum array (step_sum_count(S) doubles): the largest |v|^2 of every
+/// particle (NaN if any is NaN or Inf) and the per-species kinetic sums of v, exactly. Particles
+/// are in bin order, species by species, so a work item of `chunk` particles holds one species
+/// (rarely two: then it takes the slow path).
+template <class PosView, class SpeciesView, class MassView>
+struct VelocitySums : ArraySum<VelocitySums<PosView, SpeciesView, MassView>, true> {
+  PosView vx, vy, vz;
   SpeciesView species;
   MassView mass;
-  Kokkos::View<double*, MemSpace> state;
-  int scale_index, S, n, chunk;
-  double dt, L;
+  int S, n, chunk;
 
-  KickDrift(unsigned count) : ArraySum<KickDrift, true>(count) {}
+  VelocitySums(unsigned count) : ArraySum<VelocitySums, true>(count) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
-    const double s = state(scale_index);
     const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
     if (i0 >= i1) return;
     const int s0 = species(i0);
     if (species(i1 - 1) == s0) {
-      run(i0, i1, s0, s, sums);
+      run(i0, i1, s0, sums);
     } else {
       int a = i0;
       for (int i = i0 + 1; i <= i1; ++i)
         if (i == i1 || species(i) != species(a)) {
-          run(a, i, species(a), s, sums);
+          run(a, i, species(a), sums);
           a = i;
         }
     }
   }
 
   /// Particles [i0, i1), all of species sp.
-  KOKKOS_FORCEINLINE_FUNCTION void run(const int i0, const int i1, const int sp, const double s,
-                                       double* sums) const {
-    // Raw pointers to distinct contiguous arrays (no store can alias a later load) and the
-    // captured scalars in registers: the loop vectorises.
-    double* KOKKOS_RESTRICT qx = x.data();
-    double* KOKKOS_RESTRICT qy = y.data();
-    double* KOKKOS_RESTRICT qz = z.data();
-    double* KOKKOS_RESTRICT wx = vx.data();
-    double* KOKKOS_RESTRICT wy = vy.data();
-    double* KOKKOS_RESTRICT wz = vz.data();
-    const double step = dt, side = L, m = mass(sp);
+  KOKKOS_FORCEINLINE_FUNCTION void run(const int i0, const int i1, const int sp, double* sums) const {
+    const double* KOKKOS_RESTRICT wx = vx.data();
+    const double* KOKKOS_RESTRICT wy = vy.data();
+    const double* KOKKOS_RESTRICT wz = vz.data();
+    const double m = mass(sp);
     double wc = 0.0, bad = 0.0, ke = 0.0, mx = 0.0, my = 0.0, mz = 0.0;
     GRANMIX_KICK_DRIFT_SIMD
     for (int i = i0; i < i1; ++i) {
-      const double ux = s * wx[i], uy = s * wy[i], uz = s * wz[i];
-      wx[i] = ux;
-      wy[i] = uy;
-      wz[i] = uz;
-      // A particle moves far less than L per step (the skin check guarantees it), so one
-      // conditional shift wraps it; a tiny negative coordinate can round to exactly L.
-      // Selects, not branches: the loop has none but its own.
-      double px = qx[i] + ux * step, py = qy[i] + uy * step, pz = qz[i] + uz * step;
-      px += px < 0 ? side : 0.0;
-      py += py < 0 ? side : 0.0;
-      pz += pz < 0 ? side : 0.0;
-      px -= px >= side ? side : 0.0;
-      py -= py >= side ? side : 0.0;
-      pz -= pz >= side ? side : 0.0;
-      qx[i] = px < side ? px : 0.0;
-      qy[i] = py < side ? py : 0.0;
-      qz[i] = pz < side ? pz : 0.0;
+      const double ux = wx[i], uy = wy[i], uz = wz[i];
       const double u2 = ux * ux + uy * uy + uz * uz;
       wc = wc > u2 ? wc : u2;
       bad += u2 * 0.0;  // NaN once any |v|^2 is NaN or Inf
@@ -115,30 +101,99 @@ struct KickDrift : ArraySum<KickDrift<PosView, SpeciesView, MassView, MemSpace>,
   }
 };
 
-/// Pass 1 of a step (see the file comment) into `out`, a step-sum block (step_sum_count(S)).
-template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
-void kick_drift(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
-                const PosView& vy, const PosView& vz, const SpeciesView& species, const MassView& mass,
-                const Kokkos::View<double*, MemSpace>& state, int scale_index, double dt, double L, int S,
-                const SumView& out) {
-  KickDrift<PosView, SpeciesView, MassView, MemSpace> f(step_sum_count(S));
-  f.x = x;
-  f.y = y;
-  f.z = z;
+/// The kept block (see VelocitySums) of the current v into `out` (step_sum_count(S) doubles).
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class SumView>
+void velocity_sums(const ExecSpace& exec, const PosView& vx, const PosView& vy, const PosView& vz,
+                   const SpeciesView& species, const MassView& mass, int S, const SumView& out) {
+  VelocitySums<PosView, SpeciesView, MassView> f(step_sum_count(S));
   f.vx = vx;
   f.vy = vy;
   f.vz = vz;
   f.species = species;
   f.mass = mass;
-  f.state = state;
-  f.scale_index = scale_index;
   f.S = S;
-  f.n = static_cast<int>(x.extent(0));
+  f.n = static_cast<int>(vx.extent(0));
   f.chunk = host_chunk<ExecSpace>();
-  f.dt = dt;
-  f.L = L;
-  Kokkos::parallel_reduce("granmix::soft::kick_drift",
+  Kokkos::parallel_reduce("granmix::soft::velocity_sums",
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, out);
+}
+
+/// Pass 1 of a step, every particle: with Scale, v <- s v (s = state(scale_index)); then
+/// x <- x + v dt, wrapped. No reduction: without Scale the pass reads v and updates x only.
+template <class PosView, class MemSpace, bool Scale>
+struct Drift {
+  PosView x, y, z, vx, vy, vz;
+  Kokkos::View<double*, MemSpace> state;
+  int scale_index, n, chunk;
+  double dt, L;
+
+  KOKKOS_FORCEINLINE_FUNCTION void operator()(const int c) const {
+    const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
+    // Raw pointers to distinct contiguous arrays (no store can alias a later load) and the
+    // captured scalars in registers: the loop vectorises.
+    double* KOKKOS_RESTRICT qx = x.data();
+    double* KOKKOS_RESTRICT qy = y.data();
+    double* KOKKOS_RESTRICT qz = z.data();
+    double* KOKKOS_RESTRICT wx = vx.data();
+    double* KOKKOS_RESTRICT wy = vy.data();
+    double* KOKKOS_RESTRICT wz = vz.data();
+    const double s = Scale ? state(scale_index) : 1.0, step = dt, side = L;
+    GRANMIX_DRIFT_SIMD
+    for (int i = i0; i < i1; ++i) {
+      double ux = wx[i], uy = wy[i], uz = wz[i];
+      if (Scale) {
+        ux *= s;
+        uy *= s;
+        uz *= s;
+        wx[i] = ux;
+        wy[i] = uy;
+        wz[i] = uz;
+      }
+      // A particle moves far less than L per step (the skin check guarantees it), so one
+      // conditional shift wraps it; a tiny negative coordinate can round to exactly L. Both
+      // shifts are chosen from the unwrapped coordinate and applied as one sum: gcc if-converts
+      // (and so vectorises) this form, not two dependent conditional updates (measured: "control
+      // flow in loop" with -fopt-info-vec), with the same result.
+      double p[3] = {qx[i] + ux * step, qy[i] + uy * step, qz[i] + uz * step};
+      for (int k = 0; k < 3; ++k) {
+        const double up = p[k] < 0 ? side : 0.0, down = p[k] >= side ? side : 0.0;
+        p[k] = p[k] + up - down;
+        p[k] = p[k] < side ? p[k] : 0.0;
+      }
+      qx[i] = p[0];
+      qy[i] = p[1];
+      qz[i] = p[2];
+    }
+  }
+};
+
+/// Pass 1 of a step (see the file comment). `scale`: the run rescales (state(scale_index) may
+/// differ from 1); without it v is only read.
+template <class ExecSpace, class PosView, class MemSpace>
+void drift(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
+           const PosView& vy, const PosView& vz, const Kokkos::View<double*, MemSpace>& state, int scale_index,
+           double dt, double L, bool scale) {
+  const int n = static_cast<int>(x.extent(0)), chunk = host_chunk<ExecSpace>();
+  const Kokkos::RangePolicy<ExecSpace> range(exec, 0, (n + chunk - 1) / chunk);
+  auto launch = [&](auto f) {
+    f.x = x;
+    f.y = y;
+    f.z = z;
+    f.vx = vx;
+    f.vy = vy;
+    f.vz = vz;
+    f.state = state;
+    f.scale_index = scale_index;
+    f.n = n;
+    f.chunk = chunk;
+    f.dt = dt;
+    f.L = L;
+    Kokkos::parallel_for(scale ? "granmix::soft::scale_drift" : "granmix::soft::drift", range, f);
+  };
+  if (scale)
+    launch(Drift<PosView, MemSpace, true>{});
+  else
+    launch(Drift<PosView, MemSpace, false>{});
 }
 
 /// Pass 2 of a step, the touched particles list(t), t < count(): v += a (s complete + dt/2),
@@ -162,7 +217,8 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
     const int i = list(t), sp = species(i);
     const double f = state(scale_index) * complete + 0.5 * dt, m = mass(sp);
     const double ox = vx(i), oy = vy(i), oz = vz(i);
-    const double ux = ox + ax(i) * f, uy = oy + ay(i) * f, uz = oz + az(i) * f;
+    const double dx = ax(i) * f, dy = ay(i) * f, dz = az(i) * f;
+    const double ux = ox + dx, uy = oy + dy, uz = oz + dz;
     vx(i) = ux;
     vy(i) = uy;
     vz(i) = uz;
@@ -177,10 +233,11 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
     z(i) = p[2];
     const double u2 = ux * ux + uy * uy + uz * uz;
     sums[0] = (u2 > sums[0] || u2 != u2) ? u2 : sums[0];
-    sums[1 + sp] += m * (u2 - (ox * ox + oy * oy + oz * oz));
-    sums[1 + S + 3 * sp + 0] += m * (ux - ox);
-    sums[1 + S + 3 * sp + 1] += m * (uy - oy);
-    sums[1 + S + 3 * sp + 2] += m * (uz - oz);
+    // |o + d|^2 - |o|^2 = d (2 o + d): the change itself, without cancelling two large terms.
+    sums[1 + sp] += m * (dx * (2.0 * ox + dx) + dy * (2.0 * oy + dy) + dz * (2.0 * oz + dz));
+    sums[1 + S + 3 * sp + 0] += m * dx;
+    sums[1 + S + 3 * sp + 1] += m * dy;
+    sums[1 + S + 3 * sp + 2] += m * dz;
   }
 };
 

@@ -22,20 +22,36 @@ struct SoftState {
 /// contacts, the virial, tau (nu_H = nuH_coef sqrt(T), d tau = nu_H dt / 2), the unscaled and the
 /// scaled time; it stores the elastic energy and, with `rescale` and T > 0, the next rescaling
 /// factor sqrt(T0/T) (and ln(T/T0) into kLnRatio), 1 otherwise.
-/// `step`: when not empty, two step-sum blocks (integrate.hpp: kick_drift's and touched_kick's)
-/// whose kinetic sums are first added to those of `sums` (which then hold only the changes of the
-/// touched particles' completion), so that `sums` holds the whole kinetic sums afterwards.
+/// `step`: when not empty, the engine's step-sum View (integrate.hpp: the kept block, touched_kick's
+/// block, the scale slot). With `fold` (kStepIncremental) the kept block first takes this step's
+/// rescaling (the factor s in state(kScale) that this step's drift applied: |v|^2 bound and
+/// kinetic energies times s^2, momenta times s) and touched_kick's changes; with kStepFresh it
+/// was just recomputed from every v (velocity_sums) and is taken as it is. Either way its kinetic
+/// sums are then added to those of `sums` (which hold only the changes of the touched particles'
+/// completion), so that `sums` holds the whole kinetic sums afterwards. The next factor goes to
+/// the scale slot whenever `step` is given.
+enum StepFold : int { kStepNone = 0, kStepIncremental = 1, kStepFresh = 2 };
+
 template <class ExecSpace, class MemSpace>
 void finalize_step(const ExecSpace& exec, const Kokkos::View<double*, MemSpace>& state,
                    const Kokkos::View<double*, MemSpace>& sums, int S, double N, double T0, double nuH_coef,
-                   double dt, bool rescale, const Kokkos::View<double*, MemSpace>& step = {}) {
+                   double dt, bool rescale, const Kokkos::View<double*, MemSpace>& step = {},
+                   int fold = kStepNone) {
   const int ko = static_cast<int>(kinetic_sum_offset(S));
   const int block = static_cast<int>(step_sum_count(S));
-  const bool add = step.extent(0) >= static_cast<std::size_t>(2 * block);
+  const int slot = static_cast<int>(step_scale_slot(S));
+  const bool have = step.extent(0) > static_cast<std::size_t>(slot);
   Kokkos::parallel_for(
       "granmix::soft::finalize", Kokkos::RangePolicy<ExecSpace>(exec, 0, 1), KOKKOS_LAMBDA(const int) {
-        if (add)
-          for (int k = 0; k < 4 * S; ++k) sums(ko + k) += step(1 + k) + step(block + 1 + k);
+        if (have && fold == kStepIncremental) {
+          const double s = state(SoftState::kScale), s2 = s * s;
+          const double a = s2 * step(0), b = step(block);
+          step(0) = (a != a || b != b) ? a + b : (a > b ? a : b);  // keeps a NaN
+          for (int k = 0; k < S; ++k) step(1 + k) = s2 * step(1 + k) + step(block + 1 + k);
+          for (int k = S; k < 4 * S; ++k) step(1 + k) = s * step(1 + k) + step(block + 1 + k);
+        }
+        if (have && fold != kStepNone)
+          for (int k = 0; k < 4 * S; ++k) sums(ko + k) += step(1 + k);
         double ke = 0;
         for (int s = 0; s < S; ++s) ke += sums(ko + s);
         const double T = ke / (3.0 * N);
@@ -54,6 +70,7 @@ void finalize_step(const ExecSpace& exec, const Kokkos::View<double*, MemSpace>&
         } else {
           state(SoftState::kScale) = 1.0;
         }
+        if (have) step(slot) = state(SoftState::kScale);
       });
 }
 

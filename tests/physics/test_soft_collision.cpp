@@ -150,8 +150,9 @@ TEST(SoftCollision, ElasticEnergyConserved) {
   EXPECT_LT(std::abs(e1 - e0), 2e-4 * e0) << "e0 " << e0 << " e1 " << e1;
 }
 
-// The kinetic sums are kept incrementally (every particle's s v in kick_drift, then changes for
-// the particles with a force: touched_kick and the completion of the new accelerations). They
+// The kinetic sums are kept incrementally (rescaled by s^2 each step, changed only by the
+// particles with a force: touched_kick and the completion of the new accelerations; recomputed
+// from every v at each list rebuild). They
 // must equal the partial temperatures recomputed from the snapshot (full-step velocities
 // v + a dt/2 of every particle), with rescaling, over a run with many contacts at once (dense,
 // soft: overlap 0.05 keeps ~10 % of the particles in contact) and list rebuilds: a particle left

@@ -6,18 +6,19 @@
 /// this class: nvcc refuses an extended lambda in a private member function, and one in a member
 /// function may capture `this` (a host pointer on the device); kernels are free functions.
 ///
-/// Step: kick_drift (every particle: v <- s v with the last step's rescaling factor s, and the
-/// drift) and touched_kick (only the particles that had a force at the last step: the rest of the
-/// previous step's second half-kick and this step's first one), both with the kinetic sums of the
-/// new v -> neighbour list rebuilt when a particle moved more than skin/2 (the particles are then
-/// permuted into cell order, so that neighbours are close in memory, and the half list is ordered
-/// by the pairs' gaps) -> contact_forces_step (the pairs that may be near contact, which append
-/// every particle they push to the touched list; then the accelerations of the last and the new
-/// touched particles and the kinetic-sum changes of the completion) -> a one-thread "finalize"
-/// kernel that accumulates contacts, clocks and the next rescaling factor on the device. Only
-/// kick_drift streams every particle (x and v). The host reads two scalars per step (the largest
-/// |v|^2 of the two kick passes) and, on host backends, the touched count; the state View at
-/// checks and samples.
+/// Step: drift (every particle: v <- s v with the last step's rescaling factor s when the run
+/// rescales, and x <- x + v dt) and touched_kick (only the particles that had a force at the last
+/// step: the rest of the previous step's second half-kick and this step's first one, with their
+/// changes of the kept kinetic sums) -> neighbour list rebuilt when a particle moved more than
+/// skin/2 (the particles are then permuted into cell order, so that neighbours are close in
+/// memory, the half list is ordered by the pairs' gaps, and the kept velocity sums are recomputed
+/// exactly) -> contact_forces_step (the pairs that may be near contact, which append every
+/// particle they push to the touched list; then the accelerations of the last and the new touched
+/// particles and the kinetic-sum changes of the completion) -> a one-thread "finalize" kernel that
+/// folds the step's sums, accumulates contacts, clocks and the next rescaling factor on the
+/// device. Only drift streams every particle (x and v), with no reduction. The host reads one
+/// small copy per step (the kept |v|^2 bound, the touched particles' largest |v|^2, the factor s)
+/// and, on host backends, the touched count; the state View at checks and samples.
 ///
 /// Storage order: the per-particle Views are in the bin order of the last rebuild; id_ maps a
 /// slot to the particle's original index, and snapshot() and error messages use the original
@@ -344,7 +345,7 @@ class SoftEngine final : public SoftEngineBase {
     }
     state_ = Vec("granmix::soft::state", SoftState::kContacts + S_ * S_);
     sums_ = Vec("granmix::soft::contact_sums", kernels::contact_sum_count(S_));
-    step_sums_ = Vec("granmix::soft::step_sums", 2 * kernels::step_sum_count(S_));
+    step_sums_ = Vec("granmix::soft::step_sums", kernels::step_scale_slot(S_) + 1);
     step_sums_host_ = Kokkos::create_mirror_view(step_sums_);
     touched_.flag = Kokkos::View<int*, Mem>("granmix::soft::touched_flag", N_);
     touched_.last = Kokkos::View<int*, Mem>("granmix::soft::touched_last", N_);
@@ -365,7 +366,7 @@ class SoftEngine final : public SoftEngineBase {
     rebuild();
     forces_setup();  // v holds the full-step initial velocities: kinetic sums of v itself
     v_offset_ = 0.0;
-    finalize(0.0, false);
+    finalize(0.0, kernels::kStepNone);
     energy0_ = total_energy();
     contacts_at_start_.assign(S_ * S_, 0.0);
   }
@@ -395,6 +396,9 @@ class SoftEngine final : public SoftEngineBase {
     kernels::finish_bin_order(bins_);
     kernels::build_pair_list(exec_, x_, y_, z_, species_, pairs_.cutoff, pairs_.sigma, L_, bins_,
                              skin_ / kernels::PairList<Mem>::kBuckets, list_);
+    // The kept velocity sums and |v|^2 bound, exactly from every v (integrate.hpp).
+    kernels::velocity_sums(exec_, vx_, vy_, vz_, species_, mass_, S_,
+                           Kokkos::subview(step_sums_, std::make_pair(0u, kernels::step_sum_count(S_))));
     // b* were the permutation's scratch: they are the force accumulators, zero between steps.
     Kokkos::deep_copy(exec_, bx_, 0.0);
     Kokkos::deep_copy(exec_, by_, 0.0);
@@ -417,24 +421,28 @@ class SoftEngine final : public SoftEngineBase {
     kernels::touch_all(exec_, touched_, N_);
   }
 
-  /// One-thread device kernel: accumulate contacts and clocks, compute the next rescaling factor.
-  void finalize(double dt, bool with_step_sums) {
-    kernels::finalize_step(exec_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt,
-                           rescale_ && !equilibrating_, with_step_sums ? step_sums_ : Vec());
+  /// One-thread device kernel: accumulate contacts and clocks, fold the step sums (`fold`:
+  /// kernels::StepFold), compute the next rescaling factor.
+  void finalize(double dt, int fold) {
+    scaled_ = rescale_ && !equilibrating_;
+    kernels::finalize_step(exec_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt, scaled_, step_sums_,
+                           fold);
   }
 
   void step() {
-    // Pass 1 (every particle: v <- s v, x <- x + v dt) and pass 2 (the particles that had a force
-    // at the last step: the rest of both half-kicks), each into its block of step_sums_.
+    // Pass 1 (every particle: v <- s v when the run rescales, x <- x + v dt) and pass 2 (the
+    // particles that had a force at the last step: the rest of both half-kicks, their changes of
+    // the kinetic sums into the second block of step_sums_).
     const unsigned block = kernels::step_sum_count(S_);
-    const auto kick = Kokkos::subview(step_sums_, std::make_pair(0u, block));
     const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
-    kernels::kick_drift(exec_, x_, y_, z_, vx_, vy_, vz_, species_, mass_, state_, SoftState::kScale, dt_, L_, S_,
-                        kick);
+    kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
     kernels::touched_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_, SoftState::kScale,
                           touched_.last, touched_.last_count, touched_.last_launch, dt_, L_, v_offset_, S_, post);
     Kokkos::deep_copy(step_sums_host_, step_sums_);  // the host mirror is made once, at setup
-    const double a = step_sums_host_(0), b = step_sums_host_(block);
+    // The largest |v|^2 is bounded by the kept bound times this step's s^2 and the touched
+    // particles' new |v|^2 (finalize_step folds them alike on the device).
+    const double s = step_sums_host_(kernels::step_scale_slot(S_));
+    const double a = s * s * step_sums_host_(0), b = step_sums_host_(block);
     const double u2 = (a != a || b != b) ? std::numeric_limits<double>::quiet_NaN() : std::max(a, b);
     v_offset_ = 0.5 * dt_;
     ++steps_;
@@ -457,7 +465,7 @@ class SoftEngine final : public SoftEngineBase {
     const int launch = kernels::contact_forces_step(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
                                                     species_, mass_, pairs_, list_, max_overlap_, L_, dt_, S_, sums_,
                                                     0.5 * dt_, std::sqrt(u2), travel_, touched_, rebuilt);
-    finalize(dt_, true);
+    finalize(dt_, rebuilt ? kernels::kStepFresh : kernels::kStepIncremental);
     // This step's touched list is the next step's last one.
     std::swap(touched_.last, touched_.next);
     std::swap(touched_.last_count, touched_.next_count);
@@ -598,6 +606,7 @@ class SoftEngine final : public SoftEngineBase {
   int S_ = 1, N_ = 0;
   double L_ = 0, T0_ = 1, k_ = 0, dt_ = 0, skin_ = 0, cut_min_ = 0, target_overlap_ = 0, nuH_coef_ = 0;
   bool rescale_ = true, elastic_ = false, equilibrated_ = false, equilibrating_ = false;
+  bool scaled_ = false;  ///< the last finalize may have set a rescaling factor != 1
   std::vector<double> counts_, gamma_cooling_, contacts_at_start_;
   Vec x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_, mass_, state_, sums_;
   Kokkos::View<int*, Mem> species_, id_;
@@ -612,7 +621,7 @@ class SoftEngine final : public SoftEngineBase {
   kernels::CellBins<Mem> bins_;
   kernels::PairList<Mem> list_;
   kernels::TouchedLists<Mem> touched_;
-  Vec step_sums_;  ///< two step-sum blocks (kick_drift's, touched_kick's)
+  Vec step_sums_;  ///< the kept velocity-sum block, touched_kick's block, the scale slot
   typename Vec::HostMirror step_sums_host_;
   std::uint64_t steps_ = 0, builds_ = 0;
   std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
