@@ -172,8 +172,9 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
 
 /// Pass 2, per particle: a = f/m (the new accelerations), f reset to zero for the next step, and
 /// the kinetic sums of the completed velocity u = v + a kin_half (the second half-kick, not
-/// stored). The particles are stored in bin order, species by species, so a work item holds one
-/// species (rarely two): the sums run in registers and go to `sums` when the species changes.
+/// stored). The particles are stored in bin order, size class by size class: a work item of
+/// different sizes' species holds one species (rarely two), of equal sizes' a mix; the sums run
+/// in registers and go to `sums` when the species changes.
 template <class PosView, class SpeciesView, class MassView>
 struct Accelerations : ArraySum<Accelerations<PosView, SpeciesView, MassView>> {
   PosView vx, vy, vz, ax, ay, az, fx, fy, fz;

@@ -47,8 +47,9 @@ inline unsigned step_scale_slot(int S) { return 2 * step_sum_count(S); }
 
 /// The kept block of a step-sum array (step_sum_count(S) doubles): the largest |v|^2 of every
 /// particle (NaN if any is NaN or Inf) and the per-species kinetic sums of v, exactly. Particles
-/// are in bin order, species by species, so a work item of `chunk` particles holds one species
-/// (rarely two: then it takes the slow path).
+/// are in bin order, size class by size class: a work item of `chunk` particles of one species
+/// takes the vectorised path; one with several species (species of equal size share a class and
+/// are mixed) adds particle by particle.
 template <class PosView, class SpeciesView, class MassView>
 struct VelocitySums : ArraySum<VelocitySums<PosView, SpeciesView, MassView>, true> {
   PosView vx, vy, vz;
@@ -62,15 +63,21 @@ struct VelocitySums : ArraySum<VelocitySums<PosView, SpeciesView, MassView>, tru
     const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
     if (i0 >= i1) return;
     const int s0 = species(i0);
-    if (species(i1 - 1) == s0) {
+    bool one = true;
+    for (int i = i0 + 1; i < i1 && one; ++i) one = species(i) == s0;
+    if (one) {
       run(i0, i1, s0, sums);
-    } else {
-      int a = i0;
-      for (int i = i0 + 1; i <= i1; ++i)
-        if (i == i1 || species(i) != species(a)) {
-          run(a, i, species(a), sums);
-          a = i;
-        }
+      return;
+    }
+    for (int i = i0; i < i1; ++i) {
+      const int sp = species(i);
+      const double m = mass(sp), ux = vx(i), uy = vy(i), uz = vz(i);
+      const double u2 = ux * ux + uy * uy + uz * uz;
+      sums[0] = (u2 > sums[0] || u2 != u2) ? u2 : sums[0];
+      sums[1 + sp] += m * u2;
+      sums[1 + S + 3 * sp + 0] += m * ux;
+      sums[1 + S + 3 * sp + 1] += m * uy;
+      sums[1 + S + 3 * sp + 2] += m * uz;
     }
   }
 

@@ -1,14 +1,16 @@
 #pragma once
 /// \file neighbor.hpp
 /// Cell binning and a full Verlet neighbour list for a periodic cube, efficient for size ratios
-/// 3-4: particles are binned per species on one grid whose cell size is the SMALLEST pair cutoff;
-/// particle i of species a searches the grid of species b only within the stencil radius
-/// ceil(cut_ab / cell) that its own pair needs, so small particles never pay for the large pair.
+/// 3-4: particles are binned per size class (species with the same pair cutoffs: one class for
+/// a mixture of equal sizes) on one grid whose cell size is the SMALLEST pair cutoff; particle i
+/// of species a searches the grid of class c only within the stencil radius ceil(cut_ac / cell)
+/// that its own pair needs, so small particles never pay for the large pair.
 /// Rows are sorted by neighbour index, so the list (and every force sum) is independent of the
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
 #include <cmath>
 #include <utility>
+#include <vector>
 
 namespace granmix::kernels {
 
@@ -24,8 +26,11 @@ template <class MemSpace>
 struct CellBins {
   int nc = 0;          ///< cells per side
   double cell = 0;     ///< cell side (>= smallest cutoff)
-  int species = 0;
+  int species = 0;     ///< species (S)
+  int classes = 0;     ///< size classes (grids): species with equal cutoff rows share one
   double inv_cell = 0; ///< nc / L
+  Kokkos::View<int*, MemSpace> cls;         ///< (S) class of each species
+  Kokkos::View<int*, MemSpace> rep;         ///< (classes) one species of each class
   Kokkos::View<int*, MemSpace> rank;        ///< (N) scratch: a particle's rank in its bin while binning
   Kokkos::View<int*, MemSpace> bin_start;   ///< (S nc^3 + 1)
   Kokkos::View<int*, MemSpace> sorted;      ///< (N) particle ids grouped by bin, ascending within a bin
@@ -47,10 +52,50 @@ KOKKOS_INLINE_FUNCTION int cell_coord(double x, double inv_cell, int nc) {
   return c < 0 ? 0 : (c >= nc ? nc - 1 : c);
 }
 
-/// Bin of a particle: species-major, then cells z, y, x.
-KOKKOS_INLINE_FUNCTION int bin_index(int species, double x, double y, double z, double inv_cell, int nc) {
-  return ((species * nc + cell_coord(z, inv_cell, nc)) * nc + cell_coord(y, inv_cell, nc)) * nc +
+/// Bin of a particle: size-class-major, then cells z, y, x.
+KOKKOS_INLINE_FUNCTION int bin_index(int cls, double x, double y, double z, double inv_cell, int nc) {
+  return ((cls * nc + cell_coord(z, inv_cell, nc)) * nc + cell_coord(y, inv_cell, nc)) * nc +
          cell_coord(x, inv_cell, nc);
+}
+
+/// The size classes of S species from their (S x S, row-major, host) pair cutoffs: species a and
+/// b share a class when cutoff(a, c) == cutoff(b, c) for every c, so a pair's cutoff depends
+/// only on the species of one particle and the class of the other. Classes are numbered in
+/// order of their first species. Returns the class of each species.
+inline std::vector<int> size_classes(const double* cutoff, int S) {
+  std::vector<int> cls(static_cast<std::size_t>(S), -1);
+  int classes = 0;
+  for (int a = 0; a < S; ++a) {
+    if (cls[a] >= 0) continue;
+    cls[a] = classes;
+    for (int b = a + 1; b < S; ++b) {
+      bool same = cls[b] < 0;
+      for (int c = 0; c < S && same; ++c) same = cutoff[a * S + c] == cutoff[b * S + c];
+      if (same) cls[b] = classes;
+    }
+    ++classes;
+  }
+  return cls;
+}
+
+/// Give the bins the class of each species (size_classes; by default each species is a class).
+template <class MemSpace>
+void set_size_classes(CellBins<MemSpace>& b, const std::vector<int>& cls) {
+  const int S = static_cast<int>(cls.size());
+  int classes = 0;
+  for (int c : cls) classes = c + 1 > classes ? c + 1 : classes;
+  b.cls = Kokkos::View<int*, MemSpace>("granmix::soft::species_class", S);
+  b.rep = Kokkos::View<int*, MemSpace>("granmix::soft::class_species", classes);
+  auto hc = Kokkos::create_mirror_view(b.cls);
+  auto hr = Kokkos::create_mirror_view(b.rep);
+  for (int a = S - 1; a >= 0; --a) {
+    hc(a) = cls[a];
+    hr(cls[a]) = a;
+  }
+  Kokkos::deep_copy(b.cls, hc);
+  Kokkos::deep_copy(b.rep, hr);
+  b.species = S;
+  b.classes = classes;
 }
 
 /// Sort v(lo..hi-1) ascending in place by insertion (ranges here hold a few entries: bins ~1
@@ -71,7 +116,8 @@ KOKKOS_INLINE_FUNCTION void insertion_sort(const IntView& v, int lo, int hi) {
 /// The most bins (cells x species) per particle bin_particles makes.
 constexpr double kMaxBinsPerParticle = 4.0;
 
-/// Bin particles. No per-particle bin index is stored: it is recomputed from the positions
+/// Bin particles (by size class: set_size_classes first, or each species is its own class). No
+/// per-particle bin index is stored: it is recomputed from the positions
 /// (cell_coord) wherever it is needed, and the bin start array doubles as the counter. The cell
 /// size is the smallest pair cutoff cut_min, L / floor(L / cut_min) so cells tile the box, but
 /// no more than kMaxBinsPerParticle bins per particle: at size ratio 3 the small pair's cells
@@ -82,12 +128,18 @@ template <class ExecSpace, class PosView, class SpeciesView, class MemSpace>
 void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
                    const SpeciesView& species, int n_species, double L, double cut_min, CellBins<MemSpace>& b) {
   const int N = static_cast<int>(x.extent(0));
+  if (b.species != n_species || b.cls.extent(0) != static_cast<std::size_t>(n_species)) {
+    std::vector<int> own(static_cast<std::size_t>(n_species));
+    for (int a = 0; a < n_species; ++a) own[a] = a;
+    set_size_classes(b, own);
+  }
+  const int n_classes = b.classes;
   int nc = static_cast<int>(L / cut_min);
-  const int nc_cap = static_cast<int>(std::cbrt(kMaxBinsPerParticle * static_cast<double>(N) / n_species));
+  const int nc_cap = static_cast<int>(std::cbrt(kMaxBinsPerParticle * static_cast<double>(N) / n_classes));
   if (nc > nc_cap) nc = nc_cap;
   if (nc < 1) nc = 1;
   if (nc > 1024) nc = 1024;
-  const int nbins = n_species * nc * nc * nc;
+  const int nbins = n_classes * nc * nc * nc;
   if (b.rank.extent(0) != static_cast<std::size_t>(N)) {
     b.rank = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::bin_rank"), N);
     b.sorted = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::sorted"), N);
@@ -96,8 +148,8 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
     b.bin_start = Kokkos::View<int*, MemSpace>("granmix::soft::bin_start", nbins + 1);
   b.nc = nc;
   b.cell = L / nc;
-  b.species = n_species;
   const double inv_cell = nc / L;
+  const auto cls = b.cls;
   b.inv_cell = inv_cell;
   auto rank = b.rank;
   auto start = b.bin_start;
@@ -105,7 +157,7 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
   Kokkos::deep_copy(exec, start, 0);
   Kokkos::parallel_for(
       "granmix::soft::bin_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        const int bin = bin_index(species(i), x(i), y(i), z(i), inv_cell, nc);
+        const int bin = bin_index(cls(species(i)), x(i), y(i), z(i), inv_cell, nc);
         rank(i) = Kokkos::atomic_fetch_add(&start(bin), 1);
       });
   Kokkos::parallel_scan(
@@ -117,7 +169,7 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
       });
   Kokkos::parallel_for(
       "granmix::soft::bin_fill", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
-        const int bin = bin_index(species(i), x(i), y(i), z(i), inv_cell, nc);
+        const int bin = bin_index(cls(species(i)), x(i), y(i), z(i), inv_cell, nc);
         sorted(start(bin) + rank(i)) = i;
       });
   // Threads fill a bin in any order: sort each bin by particle id (bins hold ~1 particle), so the
@@ -161,15 +213,15 @@ void finish_bin_order(CellBins<MemSpace>& b) {
 }
 
 /// Visits every candidate j of particle i within the pair cutoff, over the stencil of each
-/// species grid (a plain struct, so no lambda captures `this` and CUDA sees no generic lambda).
+/// class grid (a plain struct, so no lambda captures `this` and CUDA sees no generic lambda).
 template <class PosView, class SpeciesView, class CutView, class MemSpace>
 struct StencilVisitor {
   PosView x, y, z;
   SpeciesView species;
   CutView cutoff;
-  Kokkos::View<int*, MemSpace> start, sorted;
+  Kokkos::View<int*, MemSpace> start, sorted, rep;
   double L, invL, cell, inv_cell;
-  int nc, S;
+  int nc, S;  ///< S: the size classes
   bool identity;
   bool half;  ///< only candidates j > i are wanted
 
@@ -194,7 +246,7 @@ struct StencilVisitor {
     const double xi = x(i), yi = y(i), zi = z(i);
     const int cx = cell_coord(xi, inv_cell, nc), cy = cell_coord(yi, inv_cell, nc), cz = cell_coord(zi, inv_cell, nc);
     for (int sb = 0; sb < S; ++sb) {
-      const double cut = cutoff(si, sb), cut2 = cut * cut;
+      const double cut = cutoff(si, rep(sb)), cut2 = cut * cut;
       int r = static_cast<int>(ceil(cut / cell - 1e-12));
       if (r < 1) r = 1;
       const bool all = 2 * r + 1 >= nc;  // the stencil wraps the whole box: visit each cell once
@@ -235,7 +287,7 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
                          const SpeciesView& species, const CutView& cutoff, double L, const CellBins<MemSpace>& b,
                          NeighborList<MemSpace>& list, bool half = false) {
   const int N = static_cast<int>(x.extent(0));
-  const int nc = b.nc, S = b.species;
+  const int nc = b.nc, S = b.classes;
   const double cell = b.cell, invL = 1.0 / L;
   auto start = b.bin_start;
   auto sorted = b.sorted;
@@ -244,7 +296,7 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
   auto offsets = list.offsets;
 
   const StencilVisitor<PosView, SpeciesView, CutView, MemSpace> visit{
-      x, y, z, species, cutoff, start, sorted, L, invL, cell, b.inv_cell, nc, S, b.identity, half};
+      x, y, z, species, cutoff, start, sorted, b.rep, L, invL, cell, b.inv_cell, nc, S, b.identity, half};
 
   Kokkos::parallel_for(
       "granmix::soft::nlist_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {

@@ -236,6 +236,67 @@ std::vector<double> to_host(const Vec& v) {
 // stencil scan skips the index range below i): the same pairs as brute force, each once with
 // first < second, ordered by bucket of the build gap, row order within a bucket, and active(reach)
 // a prefix holding every pair whose gap is below reach and no pair of a later bucket.
+// Species of equal size share one cell grid (a size class): three species, two of diameter 1
+// and one of 0.5, give two classes, and the half list over the class grids equals the brute-force
+// one exactly (the same pairs; a class searched with the wrong cutoff would add or lose pairs).
+TEST(SoftKernels, SizeClassesShareAGrid) {
+  const int N = 1200, S = 3;
+  const double L = 12.0, skin = 0.2, diam[S] = {1.0, 1.0, 0.5};
+  std::vector<double> cut(S * S);
+  for (int a = 0; a < S; ++a)
+    for (int b = 0; b < S; ++b) cut[a * S + b] = 0.5 * (diam[a] + diam[b]) + skin;
+  const std::vector<int> cls = granmix::kernels::size_classes(cut.data(), S);
+  ASSERT_EQ(cls, (std::vector<int>{0, 0, 1}));
+  granmix::core::Rng r(5);
+  std::vector<double> hx(N), hy(N), hz(N);
+  std::vector<int> hs(N);
+  for (int i = 0; i < N; ++i) {
+    hx[i] = r.uniform() * L;
+    hy[i] = r.uniform() * L;
+    hz[i] = r.uniform() * L;
+    hs[i] = i % 3;
+  }
+  auto x = to_device(hx, "x"), y = to_device(hy, "y"), z = to_device(hz, "z");
+  Kokkos::View<int*, TestMemSpace> sp("sp", N);
+  Kokkos::View<double**, TestMemSpace> dcut("cut", S, S);
+  {
+    auto h = Kokkos::create_mirror_view(sp);
+    for (int i = 0; i < N; ++i) h(i) = hs[i];
+    Kokkos::deep_copy(sp, h);
+    auto hc = Kokkos::create_mirror_view(dcut);
+    for (int a = 0; a < S; ++a)
+      for (int b = 0; b < S; ++b) hc(a, b) = cut[a * S + b];
+    Kokkos::deep_copy(dcut, hc);
+  }
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  granmix::kernels::set_size_classes(bins, cls);
+  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, S, L, 0.5 + skin, bins);
+  EXPECT_EQ(bins.classes, 2);
+  auto start = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bins.bin_start);
+  const int cells = bins.nc * bins.nc * bins.nc;
+  EXPECT_EQ(start(cells), 2 * N / 3);  // class 0 holds species 0 and 1
+  EXPECT_EQ(start(2 * cells), N);
+  granmix::kernels::NeighborList<TestMemSpace> list;
+  granmix::kernels::build_neighbor_list(TestExecSpace(), x, y, z, sp, dcut, L, bins, list, /*half=*/true);
+  auto off = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.offsets);
+  auto nb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), list.neighbors);
+  long total = 0;
+  for (int i = 0; i < N; ++i) {
+    std::vector<int> ref;
+    for (int j = i + 1; j < N; ++j) {
+      const double c = cut[hs[i] * S + hs[j]];
+      const double r2 = std::pow(mi(hx[i] - hx[j], L), 2) + std::pow(mi(hy[i] - hy[j], L), 2) +
+                        std::pow(mi(hz[i] - hz[j], L), 2);
+      if (r2 < c * c) ref.push_back(j);
+    }
+    std::vector<int> got(nb.data() + off(i), nb.data() + off(i + 1));
+    ASSERT_EQ(got, ref) << "row " << i;
+    total += static_cast<long>(ref.size());
+  }
+  EXPECT_EQ(total, list.total);
+  EXPECT_GT(total, N);  // not vacuous: ~1.5 pairs per particle here
+}
+
 TEST(SoftKernels, GapOrderedPairListEqualsBruteForce) {
   const System s = random_system(1500, 14.0, 11);
   const double skin = 0.15, w = skin / granmix::kernels::PairList<TestMemSpace>::kBuckets;

@@ -291,6 +291,12 @@ class SoftEngine final : public SoftEngineBase {
     if (cut_max >= 0.5 * L_)
       throw core::InputError("soft engine: the box side L = " + num(L_) + " must exceed twice the largest cutoff " +
                              num(cut_max) + " (sigma_ij + skin); enlarge the box or reduce engine.skin");
+    {  // size classes: one cell grid for species of equal cutoffs (kernels/neighbor.hpp)
+      std::vector<double> cut(static_cast<std::size_t>(S_ * S_));
+      for (int a = 0; a < S_; ++a)
+        for (int b = 0; b < S_; ++b) cut[a * S_ + b] = hc(a, b);
+      kernels::set_size_classes(bins_, kernels::size_classes(cut.data(), S_));
+    }
     Kokkos::deep_copy(pairs_.sigma, hs);
     Kokkos::deep_copy(pairs_.k, hk);
     Kokkos::deep_copy(pairs_.gamma, hg);
