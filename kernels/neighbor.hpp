@@ -9,6 +9,7 @@
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
 #include <cmath>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -212,7 +213,7 @@ void finish_bin_order(CellBins<MemSpace>& b) {
   b.identity = true;
 }
 
-/// Visits every candidate j of particle i within the pair cutoff, over the stencil of each
+/// Visits every candidate j of particle i within the pair cutoff (f(j, r^2)), over the stencil of each
 /// class grid (a plain struct, so no lambda captures `this` and CUDA sees no generic lambda).
 template <class PosView, class SpeciesView, class CutView, class MemSpace>
 struct StencilVisitor {
@@ -236,7 +237,8 @@ struct StencilVisitor {
       if (j == i) continue;
       const double rx = min_image(xi - x(j), L, invL), ry = min_image(yi - y(j), L, invL),
                    rz = min_image(zi - z(j), L, invL);
-      if (rx * rx + ry * ry + rz * rz < cut2) f(j);
+      const double r2 = rx * rx + ry * ry + rz * rz;
+      if (r2 < cut2) f(j, r2);
     }
   }
 
@@ -301,7 +303,7 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
   Kokkos::parallel_for(
       "granmix::soft::nlist_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
         int c = 0;
-        visit(i, [&](int j) { c += (!half || j > i) ? 1 : 0; });
+        visit(i, [&](int j, double) { c += (!half || j > i) ? 1 : 0; });
         offsets(i + 1) = c;
       });
   int total = 0;
@@ -323,7 +325,7 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
       "granmix::soft::nlist_fill", Kokkos::RangePolicy<ExecSpace>(exec, 0, N), KOKKOS_LAMBDA(const int i) {
         int at = offsets(i);
         const int row = at;
-        visit(i, [&](int j) {
+        visit(i, [&](int j, double) {
           if (!half || j > i) nbr(at++) = j;
         });
         insertion_sort(nbr, row, at);  // a deterministic row order on every backend
@@ -342,7 +344,13 @@ struct PairList {
   static constexpr int kBuckets = 16;
   NeighborList<MemSpace> rows;                ///< the half list (j > i), rows sorted
   Kokkos::View<int*, MemSpace> first, second; ///< pair p = (first(p), second(p)), gap order
-  Kokkos::View<int*, MemSpace> bucket;        ///< scratch: the bucket of each row entry
+  Kokkos::View<int*, MemSpace> bucket;        ///< scratch: the bucket of each row entry (two-pass path)
+  /// Single-scan path (host backends): each chunk of rows writes its pairs (j, and its row within
+  /// the chunk x K + bucket) into a region of these, reserved with `cursor`; chunk_base(c) is
+  /// where chunk c's region starts.
+  Kokkos::View<int*, MemSpace> scan_j, scan_meta, chunk_base;
+  Kokkos::View<int, MemSpace> cursor{"granmix::soft::pair_scan_cursor"};
+  Kokkos::View<int, MemSpace> spilled{"granmix::soft::pair_scan_spilled"};
   Kokkos::View<int*, MemSpace> counts;        ///< scratch: per (bucket, chunk of rows) counts, then offsets
   Kokkos::View<int[kBuckets], MemSpace> ends{"granmix::soft::pair_bucket_ends"};  ///< bucket ends (device)
   typename Kokkos::View<int[kBuckets], MemSpace>::HostMirror ends_host = Kokkos::create_mirror_view(ends);
@@ -359,51 +367,160 @@ struct PairList {
   }
 };
 
-/// Build the half list (build_neighbor_list) and its gap-ordered pairs: a stable counting sort by
-/// bucket over chunks of rows (counts, one exclusive scan, placement), deterministic on every
-/// backend. `sigma` is the (S, S) contact distance; `width` the bucket width (skin / kBuckets).
+/// How build_pair_list finds the pairs: kAuto takes the single scan on host backends and the
+/// two-pass one on devices; kTwoPass forces the latter (tests compare the two).
+enum class PairListPath { kAuto, kTwoPass };
+
+/// Bucket of a gap g (in bucket widths): 0 for overlapping pairs, K - 1 for the open-ended last.
+KOKKOS_INLINE_FUNCTION int gap_bucket(const double g, const int K) {
+  return g <= 0 ? 0 : (g >= K - 1 ? K - 1 : static_cast<int>(g));
+}
+
+/// Single scan over the stencils (host backends): each chunk of R rows collects its pairs
+/// (j > i) with their gap buckets in a local buffer, sorts each row by j (the two-pass path's
+/// order), counts them per bucket into counts(k C + c), reserves a region of pl.scan_* with one
+/// atomic add on the cursor and copies them there. A chunk with more than kLocal pairs sets
+/// `spilled` (the caller then takes the two-pass path); a cursor beyond the capacity of pl.scan_*
+/// tells the caller to grow them and scan again. The regions' order may differ between threads;
+/// the placement reads each chunk's own region, so the list does not.
+template <class Visitor, class SpeciesView, class CutView, class MemSpace, int R, int K>
+struct PairScan {
+  static constexpr int kLocal = 2048;
+  Visitor visit;
+  SpeciesView species;
+  CutView sigma;
+  Kokkos::View<int*, MemSpace> counts, scan_j, scan_meta, chunk_base;
+  Kokkos::View<int, MemSpace> cursor, spilled;
+  int N, C, capacity;
+  double inv_w;
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int c) const {
+    int jj[kLocal], meta[kLocal], n[K];
+    for (int k = 0; k < K; ++k) n[k] = 0;
+    int m = 0;
+    bool full = false;
+    const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
+    for (int i = c * R; i < i1 && !full; ++i) {
+      const int si = species(i), row = m;
+      visit(i, [&](const int j, const double r2) {
+        if (j <= i) return;
+        if (m == kLocal) {
+          full = true;
+          return;
+        }
+        const int k = gap_bucket((sqrt(r2) - sigma(si, species(j))) * inv_w, K);
+        // insertion by j within the row (rows hold a few pairs)
+        int at = m++;
+        while (at > row && jj[at - 1] > j) {
+          jj[at] = jj[at - 1];
+          meta[at] = meta[at - 1];
+          --at;
+        }
+        jj[at] = j;
+        meta[at] = (i - c * R) * K + k;
+        ++n[k];
+      });
+    }
+    if (full) {
+      Kokkos::atomic_exchange(&spilled(), 1);
+      return;
+    }
+    const int base = Kokkos::atomic_fetch_add(&cursor(), m);
+    chunk_base(c) = base;
+    for (int k = 0; k < K; ++k) counts(k * C + c) = n[k];
+    if (base + m > capacity) return;  // the caller grows the buffers and scans again
+    for (int e = 0; e < m; ++e) {
+      scan_j(base + e) = jj[e];
+      scan_meta(base + e) = meta[e];
+    }
+  }
+};
+
+/// Build the half list and its gap-ordered pairs: a stable counting sort by bucket over chunks of
+/// rows (counts, one exclusive scan, placement), deterministic on every backend. On host
+/// backends one stencil scan finds the pairs and their buckets (PairScan); on devices, or when a
+/// chunk holds more pairs than PairScan's buffer, build_neighbor_list's two scans (count, fill)
+/// make the half list first and the buckets come from a pass over it. Both give the same list.
+/// `sigma` is the (S, S) contact distance; `width` the bucket width (skin / kBuckets).
 template <class ExecSpace, class PosView, class SpeciesView, class CutView, class MemSpace>
 void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
                      const SpeciesView& species, const CutView& cutoff, const CutView& sigma, double L,
-                     const CellBins<MemSpace>& b, double width, PairList<MemSpace>& pl) {
+                     const CellBins<MemSpace>& b, double width, PairList<MemSpace>& pl,
+                     PairListPath path = PairListPath::kAuto) {
   constexpr int K = PairList<MemSpace>::kBuckets;
-  build_neighbor_list(exec, x, y, z, species, cutoff, L, b, pl.rows, /*half=*/true);
-  const int N = static_cast<int>(x.extent(0)), total = pl.rows.total;
-  if (pl.first.extent(0) < static_cast<std::size_t>(total)) {
-    const std::size_t cap = pl.rows.neighbors.extent(0);
-    pl.first = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_first"), cap);
-    pl.second = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_second"), cap);
-    pl.bucket = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "granmix::soft::pair_bucket"), cap);
-  }
   constexpr int R = 64;  // rows per chunk
+  const int N = static_cast<int>(x.extent(0));
   const int C = (N + R - 1) / R;
   if (pl.counts.extent(0) != static_cast<std::size_t>(K * C + 1))
     pl.counts = Kokkos::View<int*, MemSpace>("granmix::soft::pair_bucket_counts", K * C + 1);
   pl.width = width;
-  pl.total = total;
-  const auto off = pl.rows.offsets;
-  const auto nbr = pl.rows.neighbors;
-  const auto bucket = pl.bucket, counts = pl.counts, first = pl.first, second = pl.second;
+  const auto counts = pl.counts;
   const double invL = 1.0 / L, inv_w = 1.0 / width;
-  Kokkos::parallel_for(
-      "granmix::soft::pair_bucket_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
-        int n[K];
-        for (int k = 0; k < K; ++k) n[k] = 0;
-        const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
-        for (int i = c * R; i < i1; ++i) {
-          const int si = species(i);
-          for (int e = off(i); e < off(i + 1); ++e) {
-            const int j = nbr(e);
-            const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
-                         rz = min_image(z(i) - z(j), L, invL);
-            const double g = (sqrt(rx * rx + ry * ry + rz * rz) - sigma(si, species(j))) * inv_w;
-            const int k = g <= 0 ? 0 : (g >= K - 1 ? K - 1 : static_cast<int>(g));
-            bucket(e) = k;
-            ++n[k];
+  // Grows first/second (and the scratch `extra`) to hold `total` pairs, with 20 % to spare.
+  auto reserve = [&](int total, Kokkos::View<int*, MemSpace>* extra, Kokkos::View<int*, MemSpace>* extra2) {
+    const std::size_t cap = static_cast<std::size_t>(total) + static_cast<std::size_t>(total) / 5 + 16;
+    auto grow = [&](Kokkos::View<int*, MemSpace>& v, const char* label) {
+      if (v.extent(0) < static_cast<std::size_t>(total))
+        v = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), cap);
+    };
+    grow(pl.first, "granmix::soft::pair_first");
+    grow(pl.second, "granmix::soft::pair_second");
+    if (extra) grow(*extra, "granmix::soft::pair_scratch");
+    if (extra2) grow(*extra2, "granmix::soft::pair_scratch_meta");
+  };
+
+  bool scanned = false;
+  constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible;
+  if constexpr (host) {  // PairScan's buffer lives on the stack of a host thread
+    if (b.identity && path == PairListPath::kAuto) {
+    using Visitor = StencilVisitor<PosView, SpeciesView, CutView, MemSpace>;
+    const Visitor visit{x, y, z, species, cutoff, b.bin_start, b.sorted, b.rep, L, invL, b.cell, b.inv_cell, b.nc,
+                        b.classes, b.identity, true};
+    if (pl.chunk_base.extent(0) != static_cast<std::size_t>(C))
+      pl.chunk_base = Kokkos::View<int*, MemSpace>("granmix::soft::pair_chunk_base", C);
+    for (int attempt = 0; attempt < 2 && !scanned; ++attempt) {
+      PairScan<Visitor, SpeciesView, CutView, MemSpace, R, K> f{visit, species, sigma, counts, pl.scan_j, pl.scan_meta,
+                                                               pl.chunk_base, pl.cursor, pl.spilled, N, C,
+                                                               static_cast<int>(pl.scan_j.extent(0)), inv_w};
+      Kokkos::deep_copy(exec, pl.cursor, 0);
+      Kokkos::deep_copy(exec, pl.spilled, 0);
+      Kokkos::parallel_for("granmix::soft::pair_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), f);
+      exec.fence();
+      if (pl.spilled.data()[0] != 0) break;  // host memory: read directly
+      const int total = pl.cursor.data()[0];
+      const bool fits = static_cast<std::size_t>(total) <= pl.scan_j.extent(0);
+      reserve(total, &pl.scan_j, &pl.scan_meta);
+      pl.total = total;
+      scanned = fits;
+    }
+    }
+  }
+  if (!scanned) {
+    build_neighbor_list(exec, x, y, z, species, cutoff, L, b, pl.rows, /*half=*/true);
+    pl.total = pl.rows.total;
+    reserve(pl.total, &pl.bucket, nullptr);
+    const auto off = pl.rows.offsets;
+    const auto nbr = pl.rows.neighbors;
+    const auto bucket = pl.bucket;
+    Kokkos::parallel_for(
+        "granmix::soft::pair_bucket_count", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
+          int n[K];
+          for (int k = 0; k < K; ++k) n[k] = 0;
+          const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
+          for (int i = c * R; i < i1; ++i) {
+            const int si = species(i);
+            for (int e = off(i); e < off(i + 1); ++e) {
+              const int j = nbr(e);
+              const double rx = min_image(x(i) - x(j), L, invL), ry = min_image(y(i) - y(j), L, invL),
+                           rz = min_image(z(i) - z(j), L, invL);
+              const int k = gap_bucket((sqrt(rx * rx + ry * ry + rz * rz) - sigma(si, species(j))) * inv_w, K);
+              bucket(e) = k;
+              ++n[k];
+            }
           }
-        }
-        for (int k = 0; k < K; ++k) counts(k * C + c) = n[k];
-      });
+          for (int k = 0; k < K; ++k) counts(k * C + c) = n[k];
+        });
+  }
   Kokkos::parallel_scan(
       "granmix::soft::pair_bucket_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, K * C + 1),
       KOKKOS_LAMBDA(const int q, int& acc, const bool final) {
@@ -411,18 +528,40 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
         if (final) counts(q) = acc;
         acc += v;
       });
-  Kokkos::parallel_for(
-      "granmix::soft::pair_bucket_place", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
-        int at[K];
-        for (int k = 0; k < K; ++k) at[k] = counts(k * C + c);
-        const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
-        for (int i = c * R; i < i1; ++i)
-          for (int e = off(i); e < off(i + 1); ++e) {
-            const int p = at[bucket(e)]++;
-            first(p) = i;
-            second(p) = nbr(e);
+  const auto first = pl.first, second = pl.second;
+  if (scanned) {
+    const auto sj = pl.scan_j, sm = pl.scan_meta, cb = pl.chunk_base;
+    Kokkos::parallel_for(
+        "granmix::soft::pair_bucket_place", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
+          int at[K], m = 0;
+          for (int k = 0; k < K; ++k) {
+            at[k] = counts(k * C + c);
+            m += counts(k * C + c + 1) - at[k];  // chunk c's pairs of bucket k
           }
-      });
+          const int e0 = cb(c);
+          for (int e = e0; e < e0 + m; ++e) {
+            const int q = sm(e), p = at[q % K]++;
+            first(p) = c * R + q / K;
+            second(p) = sj(e);
+          }
+        });
+  } else {
+    const auto off = pl.rows.offsets;
+    const auto nbr = pl.rows.neighbors;
+    const auto bucket = pl.bucket;
+    Kokkos::parallel_for(
+        "granmix::soft::pair_bucket_place", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), KOKKOS_LAMBDA(const int c) {
+          int at[K];
+          for (int k = 0; k < K; ++k) at[k] = counts(k * C + c);
+          const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
+          for (int i = c * R; i < i1; ++i)
+            for (int e = off(i); e < off(i + 1); ++e) {
+              const int p = at[bucket(e)]++;
+              first(p) = i;
+              second(p) = nbr(e);
+            }
+        });
+  }
   // Bucket ends: the offset of bucket k + 1's first chunk (K small values to the host).
   const auto ends = pl.ends;
   Kokkos::parallel_for(

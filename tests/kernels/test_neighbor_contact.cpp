@@ -361,6 +361,56 @@ TEST(SoftKernels, GapOrderedPairListEqualsBruteForce) {
   }
 }
 
+// build_pair_list finds the pairs with one stencil scan on host backends (PairScan, a chunk's
+// pairs in a stack buffer) and with build_neighbor_list's two scans on devices, or when a chunk
+// holds more pairs than the buffer (it then falls back). Both must give the same list, pair for
+// pair in the same order (the engine's force sums depend on the order). Skin 0.15: the single
+// scan on host backends; skin 1.5: ~50 pairs per large particle, more than PairScan::kLocal
+// (2048) in a chunk of 64 rows, so the fallback runs on every backend. The first build of a
+// PairList scans twice (its buffers start empty and are grown to the count of the first scan).
+TEST(SoftKernels, SingleScanPairListEqualsTwoPass) {
+  const System s = random_system(1500, 14.0, 11);
+  for (const double skin : {0.15, 1.5}) {
+    const double w = skin / granmix::kernels::PairList<TestMemSpace>::kBuckets;
+    const auto pairs = pair_tables(s, skin, 1.0);
+    auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+    auto sp = species_to_device(s);
+    granmix::kernels::CellBins<TestMemSpace> bins;
+    granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
+    Vec px("px", s.N), py("py", s.N), pz("pz", s.N);
+    Kokkos::View<int*, TestMemSpace> psp("psp", s.N);
+    granmix::kernels::gather3(TestExecSpace(), bins, x, y, z, px, py, pz);
+    granmix::kernels::gather1(TestExecSpace(), bins, sp, psp);
+    granmix::kernels::finish_bin_order(bins);
+    granmix::kernels::PairList<TestMemSpace> fast, ref;
+    granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, fast);
+    granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, ref,
+                                      granmix::kernels::PairListPath::kTwoPass);
+    const int spilled = [&] {
+      auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fast.spilled);
+      return h();
+    }();
+    if (skin > 1.0) EXPECT_EQ(spilled, 1) << "the fallback was not exercised";
+    ASSERT_EQ(fast.total, ref.total) << "skin " << skin;
+    EXPECT_GT(ref.total, s.N);
+    for (int k = 0; k < granmix::kernels::PairList<TestMemSpace>::kBuckets; ++k)
+      EXPECT_EQ(fast.bucket_end[k], ref.bucket_end[k]) << "skin " << skin << " bucket " << k;
+    auto f1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fast.first);
+    auto f2 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fast.second);
+    auto r1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ref.first);
+    auto r2 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ref.second);
+    for (int p = 0; p < ref.total; ++p) {
+      ASSERT_EQ(f1(p), r1(p)) << "skin " << skin << " pair " << p;
+      ASSERT_EQ(f2(p), r2(p)) << "skin " << skin << " pair " << p;
+    }
+    // A second build into the same (now large enough) buffers gives the same list again.
+    granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, fast);
+    auto g2 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fast.second);
+    ASSERT_EQ(fast.total, ref.total);
+    for (int p = 0; p < ref.total; ++p) ASSERT_EQ(g2(p), r2(p)) << "rebuild, skin " << skin << " pair " << p;
+  }
+}
+
 // The force pass visits only the pairs whose build gap is below 2 travel + h: after every particle
 // moved by up to d since the build, the forces and sums with travel = d equal those of the whole
 // list (the pairs left out are exactly those the distance test would have skipped).
