@@ -48,6 +48,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   SpeciesView species;
   PairTables<MemSpace> pairs;
   Kokkos::View<int*, MemSpace> first, second;
+  Kokkos::View<float*, MemSpace> sigma_up;
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
   /// Touched list (empty Views: not kept): every particle that gets a force is appended once to
   /// `touched` (flag 0 -> 1; the count in `touched_count`).
@@ -74,19 +75,20 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const int* KOKKOS_RESTRICT pf = first.data();
     const int* KOKKOS_RESTRICT ps = second.data();
     const int* KOKKOS_RESTRICT psp = species.data();
+    const float* KOKKOS_RESTRICT pup = sigma_up.data();
     const double hb = h_bound;
     for (int p = p0; p < p1; ++p) {
       const int i = pf[p], j = ps[p];
-      const int si = psp[i], sj = psp[j];
-      const double sig = pairs.sigma(si, sj);
       const double rx = min_image(px[i] - px[j], L, invL), ry = min_image(py[i] - py[j], L, invL),
                    rz = min_image(pz[i] - pz[j], L, invL);
       const double r2 = rx * rx + ry * ry + rz * rz;
-      // Most pairs are far from touching: h <= h_bound for every pair, so this test, on
-      // positions alone, skips them with the outcome of the full one below.
-      const double far = sig + hb;
+      // Most pairs are far from touching: h <= h_bound for every pair and sigma_up >= sigma_ij,
+      // so this test, on positions and the list alone (no species lookup), skips them with the
+      // outcome of the full one below.
+      const double far = static_cast<double>(pup[p]) + hb;
       if (r2 >= far * far) continue;
-      pair(i, j, si, sj, sig, rx, ry, rz, r2, sums, energy_sum, virial_sum, worst);
+      const int si = psp[i], sj = psp[j];
+      pair(i, j, si, sj, pairs.sigma(si, sj), rx, ry, rz, r2, sums, energy_sum, virial_sum, worst);
     }
     sums[S * S] += energy_sum;
     sums[S * S + 1] += virial_sum;
@@ -279,6 +281,7 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
   f.pairs = pairs;
   f.first = list.first;
   f.second = list.second;
+  f.sigma_up = list.sigma_up;
   f.max_overlap = max_overlap;
   if (touched) {
     f.flag = touched->flag;

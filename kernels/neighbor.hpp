@@ -344,6 +344,9 @@ struct PairList {
   static constexpr int kBuckets = 16;
   NeighborList<MemSpace> rows;                ///< the half list (j > i), rows sorted
   Kokkos::View<int*, MemSpace> first, second; ///< pair p = (first(p), second(p)), gap order
+  /// sigma_ij of pair p rounded up to a float (sigma (1 + 1e-6), above the double by more than a
+  /// float's rounding): the force pass's distance test needs no species lookup with it.
+  Kokkos::View<float*, MemSpace> sigma_up;
   Kokkos::View<int*, MemSpace> bucket;        ///< scratch: the bucket of each row entry (two-pass path)
   /// Single-scan path (host backends): each chunk of rows writes its pairs (j, and its row within
   /// the chunk x K + bucket) into a region of these, reserved with `cursor`; chunk_base(c) is
@@ -465,6 +468,9 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
     };
     grow(pl.first, "granmix::soft::pair_first");
     grow(pl.second, "granmix::soft::pair_second");
+    if (pl.sigma_up.extent(0) < static_cast<std::size_t>(total))
+      pl.sigma_up = Kokkos::View<float*, MemSpace>(
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string("granmix::soft::pair_sigma_up")), cap);
     if (extra) grow(*extra, "granmix::soft::pair_scratch");
     if (extra2) grow(*extra2, "granmix::soft::pair_scratch_meta");
   };
@@ -529,6 +535,7 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
         acc += v;
       });
   const auto first = pl.first, second = pl.second;
+  const auto sigma_up = pl.sigma_up;
   if (scanned) {
     const auto sj = pl.scan_j, sm = pl.scan_meta, cb = pl.chunk_base;
     Kokkos::parallel_for(
@@ -540,9 +547,10 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
           }
           const int e0 = cb(c);
           for (int e = e0; e < e0 + m; ++e) {
-            const int q = sm(e), p = at[q % K]++;
-            first(p) = c * R + q / K;
-            second(p) = sj(e);
+            const int q = sm(e), p = at[q % K]++, i = c * R + q / K, j = sj(e);
+            first(p) = i;
+            second(p) = j;
+            sigma_up(p) = static_cast<float>(sigma(species(i), species(j)) * (1.0 + 1e-6));
           }
         });
   } else {
@@ -556,9 +564,10 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
           const int i1 = (c + 1) * R < N ? (c + 1) * R : N;
           for (int i = c * R; i < i1; ++i)
             for (int e = off(i); e < off(i + 1); ++e) {
-              const int p = at[bucket(e)]++;
+              const int p = at[bucket(e)]++, j = nbr(e);
               first(p) = i;
-              second(p) = nbr(e);
+              second(p) = j;
+              sigma_up(p) = static_cast<float>(sigma(species(i), species(j)) * (1.0 + 1e-6));
             }
         });
   }
