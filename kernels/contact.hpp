@@ -393,14 +393,44 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   }
 };
 
+/// a* = 0 at the particles list(t), t < count() (`launch` >= count() work items).
+template <class Space, class MemSpace, class PosView>
+void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int, MemSpace>& count,
+                  int launch, const PosView& ax, const PosView& ay, const PosView& az) {
+  Kokkos::parallel_for(
+      "granmix::soft::zero_touched", Kokkos::RangePolicy<Space>(space, 0, launch), KOKKOS_LAMBDA(const int t) {
+        if (t >= count()) return;
+        const int i = list(t);
+        ax(i) = 0.0;
+        ay(i) = 0.0;
+        az(i) = 0.0;
+      });
+}
+
 /// The contact forces of one step of the soft engine (the step path of contact_forces): the pair
 /// pass appends every particle that gets a force to tl.next; then a* are zeroed at tl.last (or
 /// everywhere with `zero_all`, after a rebuild permuted them), and only the tl.next particles get
 /// new accelerations, f reset, and the kinetic-sum changes of their completion (the kinetic sums
 /// of v itself are kept by the engine's step sums; finalize_step adds them). Returns the number of
-/// work items that cover tl.next (its count where the host can read it, else a bound).
-template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
-int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
+/// work items that cover tl.next (its count where the host can read it, else a bound). The pair
+/// pass runs on `exec`, the touched passes on `small` when the lists are short (on_touched).
+/// Touched lists up to this many particles are passed on `small` (contact_forces_step), larger
+/// ones on the engine's space.
+constexpr int kSmallTouched = 16384;
+
+/// The space for a pass over `count` touched particles: `small` (on a threaded host backend, one
+/// thread: a fork/join costs more than such a pass) up to kSmallTouched, else `exec`.
+template <class ExecSpace, class SmallSpace, class F>
+void on_touched(const ExecSpace& exec, const SmallSpace& small, int count, F&& f) {
+  if (count <= kSmallTouched)
+    f(small);
+  else
+    f(exec);
+}
+
+template <class ExecSpace, class SmallSpace, class PosView, class SpeciesView, class MassView, class MemSpace,
+          class SumView>
+int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const PosView& x, const PosView& y, const PosView& z,
                         const PosView& vx, const PosView& vy, const PosView& vz, const PosView& ax,
                         const PosView& ay, const PosView& az, const PosView& fx, const PosView& fy,
                         const PosView& fz, const SpeciesView& species, const MassView& mass,
@@ -416,17 +446,8 @@ int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& 
     Kokkos::deep_copy(exec, ay, 0.0);
     Kokkos::deep_copy(exec, az, 0.0);
   } else {
-    const auto last = tl.last;
-    const auto last_count = tl.last_count;
-    Kokkos::parallel_for(
-        "granmix::soft::zero_touched", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.last_launch),
-        KOKKOS_LAMBDA(const int t) {
-          if (t >= last_count()) return;
-          const int i = last(t);
-          ax(i) = 0.0;
-          ay(i) = 0.0;
-          az(i) = 0.0;
-        });
+    on_touched(exec, small, tl.last_launch,
+               [&](const auto& space) { zero_touched(space, tl.last, tl.last_count, tl.last_launch, ax, ay, az); });
   }
   int launch;
   if (Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible) {
@@ -454,8 +475,11 @@ int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& 
   a.kin_half = kin_half;
   a.S = S;
   const auto kinetic = Kokkos::subview(sums, std::make_pair(ko, count));
-  Kokkos::parallel_reduce("granmix::soft::touched_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, launch), a,
-                          kinetic);
+  on_touched(exec, small, launch, [&](const auto& space) {
+    using Space = std::decay_t<decltype(space)>;
+    Kokkos::parallel_reduce("granmix::soft::touched_accelerations", Kokkos::RangePolicy<Space>(space, 0, launch), a,
+                            kinetic);
+  });
   return launch;
 }
 

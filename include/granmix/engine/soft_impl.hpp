@@ -30,6 +30,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "granmix/analysis/spectra.hpp"
@@ -76,6 +77,14 @@ template <class ExecSpace>
 class SoftEngine final : public SoftEngineBase {
  public:
   using Mem = typename ExecSpace::memory_space;
+  /// The space of the short passes (the touched lists, finalize): Serial on a threaded host
+  /// backend, where a fork/join of all threads costs more than such a pass; else ExecSpace.
+#if defined(KOKKOS_ENABLE_SERIAL)
+  using Small = std::conditional_t<Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible, Kokkos::Serial,
+                                   ExecSpace>;
+#else
+  using Small = ExecSpace;
+#endif
   using Vec = Kokkos::View<double*, Mem>;
 
   SoftEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, ExecSpace exec = ExecSpace())
@@ -431,7 +440,7 @@ class SoftEngine final : public SoftEngineBase {
   /// kernels::StepFold), compute the next rescaling factor.
   void finalize(double dt, int fold) {
     scaled_ = rescale_ && !equilibrating_;
-    kernels::finalize_step(exec_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt, scaled_, step_sums_,
+    kernels::finalize_step(small_, state_, sums_, S_, static_cast<double>(N_), T0_, nuH_coef_, dt, scaled_, step_sums_,
                            fold);
   }
 
@@ -442,8 +451,11 @@ class SoftEngine final : public SoftEngineBase {
     const unsigned block = kernels::step_sum_count(S_);
     const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
     kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
-    kernels::touched_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_, SoftState::kScale,
-                          touched_.last, touched_.last_count, touched_.last_launch, dt_, L_, v_offset_, S_, post);
+    kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
+      kernels::touched_kick(space, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
+                            SoftState::kScale, touched_.last, touched_.last_count, touched_.last_launch, dt_, L_,
+                            v_offset_, S_, post);
+    });
     Kokkos::deep_copy(step_sums_host_, step_sums_);  // the host mirror is made once, at setup
     // The largest |v|^2 is bounded by the kept bound times this step's s^2 and the touched
     // particles' new |v|^2 (finalize_step folds them alike on the device).
@@ -468,7 +480,7 @@ class SoftEngine final : public SoftEngineBase {
     // ones; b* accumulate the pair forces (zero before and after). Only the pairs whose gap at
     // the last build was below 2 travel_ + h can be near contact (kernels/contact.hpp). After a
     // rebuild the last touched list is stale (the particles were permuted): a* are zeroed whole.
-    const int launch = kernels::contact_forces_step(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
+    const int launch = kernels::contact_forces_step(exec_, small_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
                                                     species_, mass_, pairs_, list_, max_overlap_, L_, dt_, S_, sums_,
                                                     0.5 * dt_, std::sqrt(u2), travel_, touched_, rebuilt);
     finalize(dt_, rebuilt ? kernels::kStepFresh : kernels::kStepIncremental);
@@ -476,7 +488,7 @@ class SoftEngine final : public SoftEngineBase {
     std::swap(touched_.last, touched_.next);
     std::swap(touched_.last_count, touched_.next_count);
     touched_.last_launch = launch;
-    Kokkos::deep_copy(exec_, touched_.next_count, 0);
+    Kokkos::deep_copy(small_, touched_.next_count, 0);
   }
 
   std::vector<double> host_state() const {
@@ -607,6 +619,7 @@ class SoftEngine final : public SoftEngineBase {
   }
 
   ExecSpace exec_;
+  Small small_;
   core::Scene scene_;
   core::BoxCount box_;
   int S_ = 1, N_ = 0;
