@@ -28,11 +28,11 @@
 // On host compilers with OpenMP (the OpenMP backend), `omp simd` lets the loop below vectorise
 // with its reductions (reordering a max is exact; the sums are kinetic sums of one chunk).
 #if defined(_OPENMP) && !defined(__CUDACC__)
-#define GRANMIX_KICK_DRIFT_SIMD \
+#define GRANMIX_VELOCITY_SUMS_SIMD \
   _Pragma("omp simd reduction(max : wc) reduction(+ : bad, ke, mx, my, mz)")
 #define GRANMIX_DRIFT_SIMD _Pragma("omp simd")
 #else
-#define GRANMIX_KICK_DRIFT_SIMD
+#define GRANMIX_VELOCITY_SUMS_SIMD
 #define GRANMIX_DRIFT_SIMD
 #endif
 
@@ -88,7 +88,7 @@ struct VelocitySums : ArraySum<VelocitySums<PosView, SpeciesView, MassView>, tru
     const double* KOKKOS_RESTRICT wz = vz.data();
     const double m = mass(sp);
     double wc = 0.0, bad = 0.0, ke = 0.0, mx = 0.0, my = 0.0, mz = 0.0;
-    GRANMIX_KICK_DRIFT_SIMD
+    GRANMIX_VELOCITY_SUMS_SIMD
     for (int i = i0; i < i1; ++i) {
       const double ux = wx[i], uy = wy[i], uz = wz[i];
       const double u2 = ux * ux + uy * uy + uz * uz;
