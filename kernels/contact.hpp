@@ -393,6 +393,20 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   }
 };
 
+/// Touched lists up to this many particles are passed on `small` (contact_forces_step), larger
+/// ones on the engine's space.
+constexpr int kSmallTouched = 16384;
+
+/// The space for a pass over `count` touched particles: `small` (on a threaded host backend, one
+/// thread: a fork/join costs more than such a pass) up to kSmallTouched, else `exec`.
+template <class ExecSpace, class SmallSpace, class F>
+void on_touched(const ExecSpace& exec, const SmallSpace& small, int count, F&& f) {
+  if (count <= kSmallTouched)
+    f(small);
+  else
+    f(exec);
+}
+
 /// a* = 0 at the particles list(t), t < count() (`launch` >= count() work items).
 template <class Space, class MemSpace, class PosView>
 void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int, MemSpace>& count,
@@ -414,20 +428,6 @@ void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, 
 /// of v itself are kept by the engine's step sums; finalize_step adds them). Returns the number of
 /// work items that cover tl.next (its count where the host can read it, else a bound). The pair
 /// pass runs on `exec`, the touched passes on `small` when the lists are short (on_touched).
-/// Touched lists up to this many particles are passed on `small` (contact_forces_step), larger
-/// ones on the engine's space.
-constexpr int kSmallTouched = 16384;
-
-/// The space for a pass over `count` touched particles: `small` (on a threaded host backend, one
-/// thread: a fork/join costs more than such a pass) up to kSmallTouched, else `exec`.
-template <class ExecSpace, class SmallSpace, class F>
-void on_touched(const ExecSpace& exec, const SmallSpace& small, int count, F&& f) {
-  if (count <= kSmallTouched)
-    f(small);
-  else
-    f(exec);
-}
-
 template <class ExecSpace, class SmallSpace, class PosView, class SpeciesView, class MassView, class MemSpace,
           class SumView>
 int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const PosView& x, const PosView& y, const PosView& z,

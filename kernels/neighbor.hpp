@@ -370,6 +370,18 @@ struct PairList {
   }
 };
 
+/// The value PairList::sigma_up stores for a pair of contact distance sig: above sig as a float
+/// (a float rounds by at most 6e-8 relative).
+KOKKOS_INLINE_FUNCTION float sigma_upper(const double sig) { return static_cast<float>(sig * (1.0 + 1e-6)); }
+
+/// Reallocate v (contents not kept) when it holds fewer than `need` entries, to need + 20 %.
+template <class View>
+void grow_to(View& v, int need, const char* label) {
+  if (v.extent(0) >= static_cast<std::size_t>(need)) return;
+  const std::size_t cap = static_cast<std::size_t>(need) + static_cast<std::size_t>(need) / 5 + 16;
+  v = View(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), cap);
+}
+
 /// How build_pair_list finds the pairs: kAuto takes the single scan on host backends and the
 /// two-pass one on devices; kTwoPass forces the latter (tests compare the two).
 enum class PairListPath { kAuto, kTwoPass };
@@ -459,32 +471,16 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
   pl.width = width;
   const auto counts = pl.counts;
   const double invL = 1.0 / L, inv_w = 1.0 / width;
-  // Grows first/second (and the scratch `extra`) to hold `total` pairs, with 20 % to spare.
-  auto reserve = [&](int total, Kokkos::View<int*, MemSpace>* extra, Kokkos::View<int*, MemSpace>* extra2) {
-    const std::size_t cap = static_cast<std::size_t>(total) + static_cast<std::size_t>(total) / 5 + 16;
-    auto grow = [&](Kokkos::View<int*, MemSpace>& v, const char* label) {
-      if (v.extent(0) < static_cast<std::size_t>(total))
-        v = Kokkos::View<int*, MemSpace>(Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string(label)), cap);
-    };
-    grow(pl.first, "granmix::soft::pair_first");
-    grow(pl.second, "granmix::soft::pair_second");
-    if (pl.sigma_up.extent(0) < static_cast<std::size_t>(total))
-      pl.sigma_up = Kokkos::View<float*, MemSpace>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, std::string("granmix::soft::pair_sigma_up")), cap);
-    if (extra) grow(*extra, "granmix::soft::pair_scratch");
-    if (extra2) grow(*extra2, "granmix::soft::pair_scratch_meta");
-  };
-
   bool scanned = false;
   constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible;
   if constexpr (host) {  // PairScan's buffer lives on the stack of a host thread
-    if (b.identity && path == PairListPath::kAuto) {
     using Visitor = StencilVisitor<PosView, SpeciesView, CutView, MemSpace>;
     const Visitor visit{x, y, z, species, cutoff, b.bin_start, b.sorted, b.rep, L, invL, b.cell, b.inv_cell, b.nc,
                         b.classes, b.identity, true};
     if (pl.chunk_base.extent(0) != static_cast<std::size_t>(C))
       pl.chunk_base = Kokkos::View<int*, MemSpace>("granmix::soft::pair_chunk_base", C);
-    for (int attempt = 0; attempt < 2 && !scanned; ++attempt) {
+    const bool try_scan = b.identity && path == PairListPath::kAuto;
+    for (int attempt = 0; try_scan && attempt < 2 && !scanned; ++attempt) {
       PairScan<Visitor, SpeciesView, CutView, MemSpace, R, K> f{visit, species, sigma, counts, pl.scan_j, pl.scan_meta,
                                                                pl.chunk_base, pl.cursor, pl.spilled, N, C,
                                                                static_cast<int>(pl.scan_j.extent(0)), inv_w};
@@ -494,17 +490,16 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
       exec.fence();
       if (pl.spilled.data()[0] != 0) break;  // host memory: read directly
       const int total = pl.cursor.data()[0];
-      const bool fits = static_cast<std::size_t>(total) <= pl.scan_j.extent(0);
-      reserve(total, &pl.scan_j, &pl.scan_meta);
+      scanned = static_cast<std::size_t>(total) <= pl.scan_j.extent(0);  // else grown, scanned again
+      grow_to(pl.scan_j, total, "granmix::soft::pair_scratch");
+      grow_to(pl.scan_meta, total, "granmix::soft::pair_scratch_meta");
       pl.total = total;
-      scanned = fits;
-    }
     }
   }
   if (!scanned) {
     build_neighbor_list(exec, x, y, z, species, cutoff, L, b, pl.rows, /*half=*/true);
     pl.total = pl.rows.total;
-    reserve(pl.total, &pl.bucket, nullptr);
+    grow_to(pl.bucket, pl.total, "granmix::soft::pair_bucket");
     const auto off = pl.rows.offsets;
     const auto nbr = pl.rows.neighbors;
     const auto bucket = pl.bucket;
@@ -534,6 +529,9 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
         if (final) counts(q) = acc;
         acc += v;
       });
+  grow_to(pl.first, pl.total, "granmix::soft::pair_first");
+  grow_to(pl.second, pl.total, "granmix::soft::pair_second");
+  grow_to(pl.sigma_up, pl.total, "granmix::soft::pair_sigma_up");
   const auto first = pl.first, second = pl.second;
   const auto sigma_up = pl.sigma_up;
   if (scanned) {
@@ -550,7 +548,7 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
             const int q = sm(e), p = at[q % K]++, i = c * R + q / K, j = sj(e);
             first(p) = i;
             second(p) = j;
-            sigma_up(p) = static_cast<float>(sigma(species(i), species(j)) * (1.0 + 1e-6));
+            sigma_up(p) = sigma_upper(sigma(species(i), species(j)));
           }
         });
   } else {
@@ -567,7 +565,7 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
               const int p = at[bucket(e)]++, j = nbr(e);
               first(p) = i;
               second(p) = j;
-              sigma_up(p) = static_cast<float>(sigma(species(i), species(j)) * (1.0 + 1e-6));
+              sigma_up(p) = sigma_upper(sigma(species(i), species(j)));
             }
         });
   }

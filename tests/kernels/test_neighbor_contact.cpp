@@ -297,19 +297,36 @@ TEST(SoftKernels, SizeClassesShareAGrid) {
   EXPECT_GT(total, N);  // not vacuous: ~1.5 pairs per particle here
 }
 
+// The system binned for a cutoff of sigma_ij + skin and permuted into bin order, as the engine
+// does before it builds the pair list.
+struct Binned {
+  granmix::kernels::CellBins<TestMemSpace> bins;
+  Vec px, py, pz;
+  Kokkos::View<int*, TestMemSpace> psp;
+};
+Binned binned(const System& s, double skin) {
+  Binned b;
+  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
+  auto sp = species_to_device(s);
+  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, b.bins);
+  b.px = Vec("px", s.N);
+  b.py = Vec("py", s.N);
+  b.pz = Vec("pz", s.N);
+  b.psp = Kokkos::View<int*, TestMemSpace>("psp", s.N);
+  granmix::kernels::gather3(TestExecSpace(), b.bins, x, y, z, b.px, b.py, b.pz);
+  granmix::kernels::gather1(TestExecSpace(), b.bins, sp, b.psp);
+  granmix::kernels::finish_bin_order(b.bins);
+  return b;
+}
+
 TEST(SoftKernels, GapOrderedPairListEqualsBruteForce) {
   const System s = random_system(1500, 14.0, 11);
   const double skin = 0.15, w = skin / granmix::kernels::PairList<TestMemSpace>::kBuckets;
   const auto pairs = pair_tables(s, skin, 1.0);
-  auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
-  auto sp = species_to_device(s);
-  granmix::kernels::CellBins<TestMemSpace> bins;
-  granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
-  Vec px("px", s.N), py("py", s.N), pz("pz", s.N);
-  Kokkos::View<int*, TestMemSpace> psp("psp", s.N);
-  granmix::kernels::gather3(TestExecSpace(), bins, x, y, z, px, py, pz);
-  granmix::kernels::gather1(TestExecSpace(), bins, sp, psp);
-  granmix::kernels::finish_bin_order(bins);
+  Binned bs = binned(s, skin);
+  const auto &px = bs.px, &py = bs.py, &pz = bs.pz;
+  const auto& psp = bs.psp;
+  auto& bins = bs.bins;
   granmix::kernels::PairList<TestMemSpace> list;
   granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, list);
 
@@ -373,15 +390,10 @@ TEST(SoftKernels, SingleScanPairListEqualsTwoPass) {
   for (const double skin : {0.15, 1.5}) {
     const double w = skin / granmix::kernels::PairList<TestMemSpace>::kBuckets;
     const auto pairs = pair_tables(s, skin, 1.0);
-    auto x = to_device(s.x, "x"), y = to_device(s.y, "y"), z = to_device(s.z, "z");
-    auto sp = species_to_device(s);
-    granmix::kernels::CellBins<TestMemSpace> bins;
-    granmix::kernels::bin_particles(TestExecSpace(), x, y, z, sp, 2, s.L, 0.5 + skin, bins);
-    Vec px("px", s.N), py("py", s.N), pz("pz", s.N);
-    Kokkos::View<int*, TestMemSpace> psp("psp", s.N);
-    granmix::kernels::gather3(TestExecSpace(), bins, x, y, z, px, py, pz);
-    granmix::kernels::gather1(TestExecSpace(), bins, sp, psp);
-    granmix::kernels::finish_bin_order(bins);
+    Binned bs = binned(s, skin);
+    const auto &px = bs.px, &py = bs.py, &pz = bs.pz;
+    const auto& psp = bs.psp;
+    auto& bins = bs.bins;
     granmix::kernels::PairList<TestMemSpace> fast, ref;
     granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, fast);
     granmix::kernels::build_pair_list(TestExecSpace(), px, py, pz, psp, pairs.cutoff, pairs.sigma, s.L, bins, w, ref,
@@ -390,7 +402,9 @@ TEST(SoftKernels, SingleScanPairListEqualsTwoPass) {
       auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), fast.spilled);
       return h();
     }();
-    if (skin > 1.0) EXPECT_EQ(spilled, 1) << "the fallback was not exercised";
+    if (skin > 1.0) {
+      EXPECT_EQ(spilled, 1) << "the fallback was not exercised";
+    }
     ASSERT_EQ(fast.total, ref.total) << "skin " << skin;
     EXPECT_GT(ref.total, s.N);
     for (int k = 0; k < granmix::kernels::PairList<TestMemSpace>::kBuckets; ++k)
