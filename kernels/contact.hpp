@@ -34,6 +34,11 @@ struct PairTables {
 inline unsigned kinetic_sum_offset(int S) { return static_cast<unsigned>(S * S + 2); }
 inline unsigned contact_sum_count(int S) { return static_cast<unsigned>(S * S + 2 + 4 * S); }
 
+/// How the soft engine's step passes split the work: kAuto gives owner blocks to the threads of a
+/// host backend (TouchedLists::owned) and takes one block over many work items on devices; kFlat
+/// takes the device passes on any backend (tests compare the two).
+enum class StepPath { kAuto, kFlat };
+
 /// Pass 1: the force of every pair of the gap-ordered half list that may be near contact (the
 /// prefix PairList::active), added to both particles (Newton's third law: the pair term is
 /// antisymmetric bitwise, since every difference only changes sign) into the force accumulators
@@ -51,10 +56,17 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   Kokkos::View<float*, MemSpace> sigma_up;
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
   /// Touched list (empty Views: not kept): every particle that gets a force is appended once to
-  /// `touched` (flag 0 -> 1; the count in `touched_count`).
-  Kokkos::View<int*, MemSpace> flag, touched;
-  Kokkos::View<int, MemSpace> touched_count;
+  /// its owner block's part of `touched` (flag 0 -> 1; the counts in `touched_count`,
+  /// TouchedLists' layout; `owners` blocks starting at `block`). `shared`: TouchedLists::shared
+  /// (empty: no particle is in a pair across blocks).
+  Kokkos::View<int*, MemSpace> flag, touched, touched_count, block, shared;
+  int owners = 1;
   bool mark = false;
+  /// Owner blocks (`blocks` > 1, host backends): work item t visits the pairs of block t in each
+  /// of the first `buckets` buckets (PairList::split); else item c visits pairs [c chunk, ...), as
+  /// block `block0` (0: the one owner block; -1: no blocks).
+  Kokkos::View<int*, MemSpace> split;
+  int blocks = 0, buckets = 0, block0 = -1;
   double L, invL, dt, half;
   double near2;    ///< (1.01 dt/2)^2: the square of h / |dv| in the touch test
   double h_bound;  ///< upper bound on h = 1.01 |dv| dt/2 over all pairs (+inf: none known)
@@ -65,8 +77,22 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   PairForces(unsigned count) : ArraySum<PairForces>(count) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
-    const int p0 = c * chunk, p1 = p0 + chunk < n ? p0 + chunk : n;
     double energy_sum = 0, virial_sum = 0, worst = 0;
+    if (blocks > 1) {
+      for (int k = 0; k < buckets; ++k)
+        span(split(k * (blocks + 1) + c), split(k * (blocks + 1) + c + 1), c, sums, energy_sum, virial_sum, worst);
+    } else {
+      const int p0 = c * chunk, p1 = p0 + chunk < n ? p0 + chunk : n;
+      span(p0, p1, block0, sums, energy_sum, virial_sum, worst);
+    }
+    sums[S * S] += energy_sum;
+    sums[S * S + 1] += virial_sum;
+    if (worst > 0) Kokkos::atomic_fetch_max(&max_overlap(), worst);
+  }
+
+  /// The pairs [p0, p1) of the list; `t`: the owner block whose pairs they are (-1: no blocks).
+  KOKKOS_FORCEINLINE_FUNCTION void span(const int p0, const int p1, const int t, double* sums, double& energy_sum,
+                                        double& virial_sum, double& worst) const {
     // Raw pointers (the Views are contiguous and distinct): the stores into `sums` and f* then
     // cannot force the View handles to be reloaded in the loop.
     const double* KOKKOS_RESTRICT px = x.data();
@@ -88,25 +114,51 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       const double far = static_cast<double>(pup[p]) + hb;
       if (r2 >= far * far) continue;
       const int si = psp[i], sj = psp[j];
-      pair(i, j, si, sj, pairs.sigma(si, sj), rx, ry, rz, r2, sums, energy_sum, virial_sum, worst);
+      pair(i, j, si, sj, pairs.sigma(si, sj), rx, ry, rz, r2, t, sums, energy_sum, virial_sum, worst);
     }
-    sums[S * S] += energy_sum;
-    sums[S * S + 1] += virial_sum;
-    if (worst > 0) Kokkos::atomic_fetch_max(&max_overlap(), worst);
   }
 
-  KOKKOS_INLINE_FUNCTION void touch(const int i) const {
-    if (Atomic) {
-      if (Kokkos::atomic_exchange(&flag(i), 1) == 0) touched(Kokkos::atomic_fetch_add(&touched_count(), 1)) = i;
-    } else if (flag(i) == 0) {
-      flag(i) = 1;
-      touched(touched_count()++) = i;
+  /// Whether only the thread of block t (>= 0) writes particle q's force and flag: q is then in
+  /// block t (the pair has its first particle there and is not across blocks).
+  KOKKOS_FORCEINLINE_FUNCTION bool alone(const int q, const int t) const {
+    return !Atomic || (t >= 0 && (shared.extent(0) == 0 || shared(q) == 0));
+  }
+
+  KOKKOS_FORCEINLINE_FUNCTION void add(const int q, const double gx, const double gy, const double gz,
+                                       const int t) const {
+    if (alone(q, t)) {  // plain adds; on Serial the same sums in the same order
+      fx(q) += gx;
+      fy(q) += gy;
+      fz(q) += gz;
+    } else {
+      Kokkos::atomic_add(&fx(q), gx);
+      Kokkos::atomic_add(&fy(q), gy);
+      Kokkos::atomic_add(&fz(q), gz);
+    }
+  }
+
+  KOKKOS_INLINE_FUNCTION void touch(const int q, const int t) const {
+    if (alone(q, t)) {
+      if (flag(q) != 0) return;
+      flag(q) = 1;
+      const int o = t >= 0 ? t : owner_of(block, owners, q);  // Serial without blocks: block 0
+      touched(block(o) + touched_count(o * kCountStride)++) = q;
+    } else if (Kokkos::atomic_exchange(&flag(q), 1) == 0) {
+      if (t < 0) {  // no blocks (one): the own count, atomic
+        touched(block(0) + Kokkos::atomic_fetch_add(&touched_count(0), 1)) = q;
+      } else {
+        const int o = owner_of(block, owners, q);
+        if (o == t)  // only this thread writes its own count
+          touched(block(t) + touched_count(t * kCountStride)++) = q;
+        else
+          touched(block(o + 1) - 1 - Kokkos::atomic_fetch_add(&touched_count(o * kCountStride + kForeignCount), 1)) = q;
+      }
     }
   }
 
   KOKKOS_INLINE_FUNCTION void pair(const int i, const int j, const int si, const int sj, const double sig,
-                                   const double rx, const double ry, const double rz, const double r2, double* sums,
-                                   double& energy_sum, double& virial_sum, double& worst) const {
+                                   const double rx, const double ry, const double rz, const double r2, const int t,
+                                   double* sums, double& energy_sum, double& virial_sum, double& worst) const {
     const double dvx = vx(i) - vx(j), dvy = vy(i) - vy(j), dvz = vz(i) - vz(j);
     const double sig2 = sig * sig;
     if (r2 >= sig2) {  // apart: only a pair about to touch (or just released) matters
@@ -138,24 +190,11 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     double energy = 0.0;
     const double f = w * (delta > 0 ? physics::SpringDashpot::force(prm, delta, vn, energy) : -prm.gamma * vn);
     const double gx = f * nx, gy = f * ny, gz = f * nz;
-    if (Atomic) {
-      Kokkos::atomic_add(&fx(i), gx);
-      Kokkos::atomic_add(&fy(i), gy);
-      Kokkos::atomic_add(&fz(i), gz);
-      Kokkos::atomic_add(&fx(j), -gx);
-      Kokkos::atomic_add(&fy(j), -gy);
-      Kokkos::atomic_add(&fz(j), -gz);
-    } else {  // one thread (Serial): plain adds, the same sums in the same order
-      fx(i) += gx;
-      fy(i) += gy;
-      fz(i) += gz;
-      fx(j) -= gx;
-      fy(j) -= gy;
-      fz(j) -= gz;
-    }
+    add(i, gx, gy, gz, t);
+    add(j, -gx, -gy, -gz, t);
     if (mark) {
-      touch(i);
-      touch(j);
+      touch(i, t);
+      touch(j, t);
     }
     if (delta <= 0) return;
     const double ov = delta / sig;
@@ -233,15 +272,6 @@ struct Accelerations : ArraySum<Accelerations<PosView, SpeciesView, MassView>> {
   }
 };
 
-/// The touched lists of the soft engine's step: the particles that got a force at the last step
-/// (`last`, `last_count` of them, covered by `last_launch` work items) and those that get one in
-/// this step (`next`, appended by the pair pass; `flag` is zero between steps).
-template <class MemSpace>
-struct TouchedLists {
-  Kokkos::View<int*, MemSpace> flag, last, next;
-  Kokkos::View<int, MemSpace> last_count, next_count;
-  int last_launch = 0;
-};
 
 /// Pass 1 of contact_forces and contact_forces_step: builds and launches PairForces over the
 /// pairs that may be near contact, the contact sums into sums[0, kinetic_sum_offset(S)); with
@@ -287,6 +317,9 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
     f.flag = touched->flag;
     f.touched = touched->next;
     f.touched_count = touched->next_count;
+    f.block = touched->block;
+    f.owners = touched->blocks;
+    f.shared = touched->shared;
     f.mark = true;
   }
   f.L = L;
@@ -298,9 +331,18 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
   const double reach = 2.0 * travel + f.h_bound + 1e-9 * L;
   f.n = list.active(reach);
   f.chunk = host_chunk<ExecSpace>();
+  int items = (f.n + f.chunk - 1) / f.chunk;
+  if (touched && touched->owned) {  // block t's pairs to item t (the list was built with the blocks)
+    f.block0 = 0;
+    if (list.blocks > 1) {
+      f.split = list.split;
+      f.blocks = list.blocks;
+      f.buckets = list.active_buckets(reach);
+      items = list.blocks;
+    }
+  }
   const auto contact = Kokkos::subview(sums, std::make_pair(0u, ko));
-  Kokkos::parallel_reduce("granmix::soft::pair_forces",
-                          Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, contact);
+  Kokkos::parallel_reduce("granmix::soft::pair_forces", Kokkos::RangePolicy<ExecSpace>(exec, 0, items), f, contact);
   return f.n;
 }
 
@@ -348,10 +390,15 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
 /// Every particle counts as touched at the last step (after the setup's full force pass).
 template <class ExecSpace, class MemSpace>
 void touch_all(const ExecSpace& exec, TouchedLists<MemSpace>& tl, int n) {
-  const auto last = tl.last;
+  const auto last = tl.last, block = tl.block, count = tl.last_count;
   Kokkos::parallel_for(
       "granmix::soft::touch_all", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) { last(i) = i; });
-  Kokkos::deep_copy(exec, tl.last_count, n);
+  Kokkos::parallel_for(
+      "granmix::soft::touch_all_counts", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.blocks),
+      KOKKOS_LAMBDA(const int o) {
+        count(o * kCountStride) = block(o + 1) - block(o);
+        count(o * kCountStride + kForeignCount) = 0;
+      });
   Kokkos::deep_copy(exec, tl.next_count, 0);
   tl.last_launch = n;
 }
@@ -364,16 +411,18 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   PosView vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
   MassView mass;
-  Kokkos::View<int*, MemSpace> list, flag;
-  Kokkos::View<int, MemSpace> count;
+  Kokkos::View<int*, MemSpace> list, flag, count;  ///< count(0): the list's length (one block)
   double kin_half;
   int S;
 
   TouchedAccelerations(unsigned n) : ArraySum<TouchedAccelerations>(n) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* ks) const {
-    if (t >= count()) return;
-    const int i = list(t), sp = species(i);
+    if (t < count(0)) accelerate(list(t), ks);
+  }
+
+  KOKKOS_FORCEINLINE_FUNCTION void accelerate(const int i, double* ks) const {
+    const int sp = species(i);
     const double m = mass(sp), inv_m = 1.0 / m;
     const double aix = fx(i) * inv_m, aiy = fy(i) * inv_m, aiz = fz(i) * inv_m;
     ax(i) = aix;
@@ -393,6 +442,49 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   }
 };
 
+/// Owner blocks (TouchedLists::owned), work item t: a = 0 at block t's last touched particles
+/// (unless `zero_last` is false: a rebuild zeroed them all), then TouchedAccelerations at its new
+/// ones (`acc.list` = the next list, `acc.count` its counts).
+template <class PosView, class SpeciesView, class MassView, class MemSpace>
+struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, MassView, MemSpace>> {
+  TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace> acc;
+  Kokkos::View<int*, MemSpace> last, last_count, block;
+  bool zero_last = true;
+
+  OwnedAccelerations(unsigned n) : ArraySum<OwnedAccelerations>(n), acc(n) {}
+
+  KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* ks) const {
+    if (zero_last)
+      for_each_in_block(last, last_count, block, t, [&](const int i) {
+        acc.ax(i) = 0.0;
+        acc.ay(i) = 0.0;
+        acc.az(i) = 0.0;
+      });
+    for_each_in_block(acc.list, acc.count, block, t, [&](const int i) { acc.accelerate(i, ks); });
+  }
+};
+
+/// TouchedLists::shared from a list built with owner blocks (PairList::blocks = tl.blocks > 1):
+/// 1 at both particles of every pair whose particles are in different blocks, else 0.
+template <class ExecSpace, class MemSpace>
+void share_marks(const ExecSpace& exec, const PairList<MemSpace>& list, const TouchedLists<MemSpace>& tl) {
+  constexpr int K = PairList<MemSpace>::kBuckets;
+  const auto shared = tl.shared, block = tl.block, split = list.split, first = list.first, second = list.second;
+  const int P = list.blocks;
+  Kokkos::deep_copy(exec, shared, 0);
+  Kokkos::parallel_for(
+      "granmix::soft::share_marks", Kokkos::RangePolicy<ExecSpace>(exec, 0, P), KOKKOS_LAMBDA(const int t) {
+        const int b0 = block(t), b1 = block(t + 1);
+        for (int k = 0; k < K; ++k)
+          for (int p = split(k * (P + 1) + t); p < split(k * (P + 1) + t + 1); ++p) {
+            const int j = second(p);
+            if (j >= b0 && j < b1) continue;
+            Kokkos::atomic_exchange(&shared(first(p)), 1);
+            Kokkos::atomic_exchange(&shared(j), 1);
+          }
+      });
+}
+
 /// Touched lists up to this many particles are passed on `small` (contact_forces_step), larger
 /// ones on the engine's space.
 constexpr int kSmallTouched = 16384;
@@ -409,11 +501,11 @@ void on_touched(const ExecSpace& exec, const SmallSpace& small, int count, F&& f
 
 /// a* = 0 at the particles list(t), t < count() (`launch` >= count() work items).
 template <class Space, class MemSpace, class PosView>
-void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int, MemSpace>& count,
+void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int*, MemSpace>& count,
                   int launch, const PosView& ax, const PosView& ay, const PosView& az) {
   Kokkos::parallel_for(
       "granmix::soft::zero_touched", Kokkos::RangePolicy<Space>(space, 0, launch), KOKKOS_LAMBDA(const int t) {
-        if (t >= count()) return;
+        if (t >= count(0)) return;
         const int i = list(t);
         ax(i) = 0.0;
         ay(i) = 0.0;
@@ -441,6 +533,37 @@ int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const Po
   const unsigned ko = kinetic_sum_offset(S), count = contact_sum_count(S);
   const int visited = pair_pass(exec, x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz, species, pairs, list, max_overlap, L,
                                 dt, S, sums, vmax, travel, &tl);
+  if (tl.owned) {  // one pass, block t on item t: zero the last touched, accelerate the new ones
+    if (zero_all) {
+      Kokkos::deep_copy(exec, ax, 0.0);
+      Kokkos::deep_copy(exec, ay, 0.0);
+      Kokkos::deep_copy(exec, az, 0.0);
+    }
+    OwnedAccelerations<PosView, SpeciesView, MassView, MemSpace> o(count - ko);
+    o.acc.vx = vx;
+    o.acc.vy = vy;
+    o.acc.vz = vz;
+    o.acc.ax = ax;
+    o.acc.ay = ay;
+    o.acc.az = az;
+    o.acc.fx = fx;
+    o.acc.fy = fy;
+    o.acc.fz = fz;
+    o.acc.species = species;
+    o.acc.mass = mass;
+    o.acc.list = tl.next;
+    o.acc.flag = tl.flag;
+    o.acc.count = tl.next_count;
+    o.acc.kin_half = kin_half;
+    o.acc.S = S;
+    o.last = tl.last;
+    o.last_count = tl.last_count;
+    o.block = tl.block;
+    o.zero_last = !zero_all;
+    Kokkos::parallel_reduce("granmix::soft::owned_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.blocks), o,
+                            Kokkos::subview(sums, std::make_pair(ko, count)));
+    return 0;  // the owned passes read the counts themselves
+  }
   if (zero_all) {
     Kokkos::deep_copy(exec, ax, 0.0);
     Kokkos::deep_copy(exec, ay, 0.0);

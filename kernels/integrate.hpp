@@ -136,6 +136,11 @@ struct Drift {
 
   KOKKOS_FORCEINLINE_FUNCTION void operator()(const int c) const {
     const int i0 = c * chunk, i1 = i0 + chunk < n ? i0 + chunk : n;
+    run(i0, i1);
+  }
+
+  /// Particles [i0, i1).
+  KOKKOS_FORCEINLINE_FUNCTION void run(const int i0, const int i1) const {
     // Raw pointers to distinct contiguous arrays (no store can alias a later load) and the
     // captured scalars in registers: the loop vectorises.
     double* KOKKOS_RESTRICT qx = x.data();
@@ -212,16 +217,18 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
   SpeciesView species;
   MassView mass;
   Kokkos::View<double*, MemSpace> state;
-  Kokkos::View<int*, MemSpace> list;
-  Kokkos::View<int, MemSpace> count;
+  Kokkos::View<int*, MemSpace> list, count;  ///< count(0): the list's length (one block)
   int scale_index, S;
   double dt, L, complete;
 
   TouchedKick(unsigned n) : ArraySum<TouchedKick, true>(n) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
-    if (t >= count()) return;
-    const int i = list(t), sp = species(i);
+    if (t < count(0)) kick(list(t), sums);
+  }
+
+  KOKKOS_FORCEINLINE_FUNCTION void kick(const int i, double* sums) const {
+    const int sp = species(i);
     const double f = state(scale_index) * complete + 0.5 * dt, m = mass(sp);
     const double ox = vx(i), oy = vy(i), oz = vz(i);
     const double dx = ax(i) * f, dy = ay(i) * f, dz = az(i) * f;
@@ -248,12 +255,12 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
   }
 };
 
-template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
-void touched_kick(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
-                  const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
-                  const SpeciesView& species, const MassView& mass, const Kokkos::View<double*, MemSpace>& state,
-                  int scale_index, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int, MemSpace>& count,
-                  int launch, double dt, double L, double complete, int S, const SumView& out) {
+template <class PosView, class SpeciesView, class MassView, class MemSpace>
+TouchedKick<PosView, SpeciesView, MassView, MemSpace> make_touched_kick(
+    const PosView& x, const PosView& y, const PosView& z, const PosView& vx, const PosView& vy, const PosView& vz,
+    const PosView& ax, const PosView& ay, const PosView& az, const SpeciesView& species, const MassView& mass,
+    const Kokkos::View<double*, MemSpace>& state, int scale_index, const Kokkos::View<int*, MemSpace>& list,
+    const Kokkos::View<int*, MemSpace>& count, double dt, double L, double complete, int S) {
   TouchedKick<PosView, SpeciesView, MassView, MemSpace> f(step_sum_count(S));
   f.x = x;
   f.y = y;
@@ -274,7 +281,72 @@ void touched_kick(const ExecSpace& exec, const PosView& x, const PosView& y, con
   f.dt = dt;
   f.L = L;
   f.complete = complete;
+  return f;
+}
+
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
+void touched_kick(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
+                  const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
+                  const SpeciesView& species, const MassView& mass, const Kokkos::View<double*, MemSpace>& state,
+                  int scale_index, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int*, MemSpace>& count,
+                  int launch, double dt, double L, double complete, int S, const SumView& out) {
+  const auto f =
+      make_touched_kick(x, y, z, vx, vy, vz, ax, ay, az, species, mass, state, scale_index, list, count, dt, L, complete, S);
   Kokkos::parallel_reduce("granmix::soft::touched_kick", Kokkos::RangePolicy<ExecSpace>(exec, 0, launch), f, out);
+}
+
+/// Owner blocks (host backends; contact.hpp, TouchedLists::owned), work item t of `block`'s
+/// blocks: the drift of block t's particles, then the kick of its touched ones (its part of
+/// kick.list, TouchedLists' layout), into the step-sum block as
+/// touched_kick. One pass and one fork/join for both; every particle it writes is its own.
+template <class PosView, class SpeciesView, class MassView, class MemSpace, bool Scale>
+struct OwnedDriftKick : ArraySum<OwnedDriftKick<PosView, SpeciesView, MassView, MemSpace, Scale>, true> {
+  Drift<PosView, MemSpace, Scale> drift;
+  TouchedKick<PosView, SpeciesView, MassView, MemSpace> kick;
+  Kokkos::View<int*, MemSpace> block;
+
+  OwnedDriftKick(const TouchedKick<PosView, SpeciesView, MassView, MemSpace>& k, unsigned n)
+      : ArraySum<OwnedDriftKick, true>(n), kick(k) {}
+
+  KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
+    drift.run(block(t), block(t + 1));
+    for_each_in_block(kick.list, kick.count, block, t, [&](const int i) { kick.kick(i, sums); });
+  }
+};
+
+/// Pass 1 and 2 of a step for owner blocks (see OwnedDriftKick): `blocks` work items.
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
+void owned_drift_kick(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z, const PosView& vx,
+                      const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
+                      const SpeciesView& species, const MassView& mass, const Kokkos::View<double*, MemSpace>& state,
+                      int scale_index, const Kokkos::View<int*, MemSpace>& list,
+                      const Kokkos::View<int*, MemSpace>& count, const Kokkos::View<int*, MemSpace>& block,
+                      int blocks, double dt, double L, double complete, int S, bool scale,
+                      const SumView& out) {
+  const auto k =
+      make_touched_kick(x, y, z, vx, vy, vz, ax, ay, az, species, mass, state, scale_index, list, count, dt, L, complete, S);
+  auto launch = [&](auto f) {
+    f.drift.x = x;
+    f.drift.y = y;
+    f.drift.z = z;
+    f.drift.vx = vx;
+    f.drift.vy = vy;
+    f.drift.vz = vz;
+    f.drift.state = state;
+    f.drift.scale_index = scale_index;
+    f.drift.n = static_cast<int>(x.extent(0));
+    f.drift.chunk = 0;
+    f.drift.dt = dt;
+    f.drift.L = L;
+    f.block = block;
+    Kokkos::parallel_reduce(scale ? "granmix::soft::owned_scale_drift_kick" : "granmix::soft::owned_drift_kick",
+                            Kokkos::RangePolicy<ExecSpace>(exec, 0, blocks), f, out);
+  };
+  const unsigned n = step_sum_count(S);
+  if (scale)
+    launch(OwnedDriftKick<PosView, SpeciesView, MassView, MemSpace, true>(k, n));
+  else
+    launch(OwnedDriftKick<PosView, SpeciesView, MassView, MemSpace, false>(k, n));
 }
 
 }  // namespace granmix::kernels

@@ -339,6 +339,67 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
 /// Every particle has moved at most `travel` since the build, so a pair's gap has shrunk by at
 /// most 2 travel: only the pairs of the first buckets can be near contact, and the force pass
 /// visits that prefix (active()) instead of the whole list.
+/// Rows (particles) per chunk of the pair list's build: the pairs of a bucket are in chunk order,
+/// so a chunk boundary splits every bucket.
+constexpr int kPairRows = 64;
+
+/// Owner blocks (host backends with several threads): block t of P holds the particles
+/// [block_start(t), block_start(t + 1)), whole chunks of kPairRows rows (so the blocks' Views
+/// share no cache line). Every pass of a step gives block t to work item t of P, the same thread
+/// each time (a static schedule), so the data a thread writes stays in its core's cache: passing a
+/// particle's lines between cores costs more than the pass itself (this machine, 32 768
+/// particles: a drift after the other thread read the positions takes 3.5x as long).
+KOKKOS_INLINE_FUNCTION int block_chunk(const int t, const int N, const int P) {
+  const long C = (N + kPairRows - 1) / kPairRows;
+  return static_cast<int>(C * t / P);
+}
+KOKKOS_INLINE_FUNCTION int block_start(const int t, const int N, const int P) {
+  const int i = block_chunk(t, N, P) * kPairRows;
+  return i < N ? i : N;
+}
+
+/// Ints per owner block in TouchedLists' counts: block o's own count at o kCountStride, its
+/// foreign count at o kCountStride + kForeignCount (each on its own 64-byte cache line).
+constexpr int kCountStride = 32;
+constexpr int kForeignCount = 16;
+
+/// The touched lists of the soft engine's step: the particles that got a force at the last step
+/// (`last`) and those that get one in this step (`next`, appended by the pair pass; `flag` is zero
+/// between steps). Each list is kept per owner block (block_start): block o's part of it is
+/// [block(o), block(o + 1)); the particles its own thread appended fill it from the start (the own
+/// count, plain adds: only that thread writes it), those another thread appended (a pair across
+/// two blocks) from the end (the foreign count, atomic adds). for_each_in_block visits both.
+/// `owned`: the step passes give block t to work item t (host backends); else one block
+/// (blocks = 1, only the own count, atomic) covered by `last_launch` work items (devices, where
+/// the host may not know the count). `shared` (owned, blocks > 1): 1 at the particles of a pair
+/// across two blocks, set at each build (share_marks); only their force and flag need atomics.
+template <class MemSpace>
+struct TouchedLists {
+  Kokkos::View<int*, MemSpace> flag, last, next, shared;
+  Kokkos::View<int*, MemSpace> last_count, next_count;  ///< blocks x kCountStride
+  Kokkos::View<int*, MemSpace> block;                   ///< blocks + 1 block starts
+  int blocks = 1;
+  bool owned = false;
+  int last_launch = 0;
+};
+
+/// The owner block of particle i (block starts in `block`, P of them; P is small).
+template <class IntView>
+KOKKOS_INLINE_FUNCTION int owner_of(const IntView& block, const int P, const int i) {
+  int o = 0;
+  while (o + 1 < P && i >= block(o + 1)) ++o;
+  return o;
+}
+
+/// f(i) for every particle i of block t's part of a touched list.
+template <class IntView, class F>
+KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& block,
+                                                   const int t, F&& f) {
+  const int b = block(t), e = block(t + 1);
+  for (int q = b; q < b + count(t * kCountStride); ++q) f(list(q));
+  for (int q = e - count(t * kCountStride + kForeignCount); q < e; ++q) f(list(q));
+}
+
 template <class MemSpace>
 struct PairList {
   static constexpr int kBuckets = 16;
@@ -360,6 +421,11 @@ struct PairList {
   int bucket_end[kBuckets] = {};              ///< host: pairs [0, bucket_end[b]) have build gap < (b + 1) width
   double width = 0;                           ///< bucket width (length)
   int total = 0;                              ///< pairs
+  /// Owner blocks (set before a build; host backends): with blocks = P > 0 a build also fills
+  /// split(k (P + 1) + t), the first pair of bucket k whose first particle is in block t or later
+  /// (t = P: the bucket's end). 0: not kept.
+  int blocks = 0;
+  Kokkos::View<int*, MemSpace> split;
 
   /// The number of leading pairs that contain every pair whose build gap is below `reach`
   /// (all of them for reach = inf or NaN).
@@ -367,6 +433,12 @@ struct PairList {
     if (!(reach < kBuckets * width)) return total;
     const int b = reach > 0 ? static_cast<int>(reach / width) : 0;
     return b >= kBuckets ? total : bucket_end[b];
+  }
+  /// The number of leading buckets that make up active(reach).
+  int active_buckets(double reach) const {
+    if (!(reach < kBuckets * width)) return kBuckets;
+    const int b = reach > 0 ? static_cast<int>(reach / width) : 0;
+    return b >= kBuckets ? kBuckets : b + 1;
   }
 };
 
@@ -463,7 +535,7 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
                      const CellBins<MemSpace>& b, double width, PairList<MemSpace>& pl,
                      PairListPath path = PairListPath::kAuto) {
   constexpr int K = PairList<MemSpace>::kBuckets;
-  constexpr int R = 64;  // rows per chunk
+  constexpr int R = kPairRows;
   const int N = static_cast<int>(x.extent(0));
   const int C = (N + R - 1) / R;
   if (pl.counts.extent(0) != static_cast<std::size_t>(K * C + 1))
@@ -576,6 +648,15 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
       KOKKOS_LAMBDA(const int k) { ends(k) = counts((k + 1) * C); });
   Kokkos::deep_copy(pl.ends_host, ends);  // one small copy per build, into a mirror made once
   for (int k = 0; k < K; ++k) pl.bucket_end[k] = pl.ends_host(k);
+  if constexpr (host) {
+    if (pl.blocks > 0) {  // the host reads the offsets directly (counts is host memory)
+      const int P = pl.blocks;
+      if (pl.split.extent(0) != static_cast<std::size_t>(K * (P + 1)))
+        pl.split = Kokkos::View<int*, MemSpace>("granmix::soft::pair_block_split", K * (P + 1));
+      for (int k = 0; k < K; ++k)
+        for (int t = 0; t <= P; ++t) pl.split.data()[k * (P + 1) + t] = counts.data()[k * C + block_chunk(t, N, P)];
+    }
+  }
 }
 
 }  // namespace granmix::kernels

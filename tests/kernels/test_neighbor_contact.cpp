@@ -1,6 +1,6 @@
 // Kernel tests of the soft-sphere engine on each enabled backend: the neighbour list equals the
 // brute-force O(N^2) list (size ratio 4), forces equal a brute-force O(N^2) evaluation, and the
-// trajectory on this backend equals the Serial one over 1000 steps.
+// trajectory on this backend equals the Serial one and the device passes' one over 1000 steps.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -545,3 +545,39 @@ TEST(SoftKernels, TrajectoryEqualsSerial) {
   EXPECT_GT(a.observe().cpp, 0.1);  // there were collisions
 }
 #endif
+
+// The step passes with owner blocks (host backends: block t of the particles to thread t, the
+// touched lists per block, plain adds where only one thread writes) against the device passes
+// (StepPath::kFlat: one block, every work item on any particle, atomics), from the same state.
+// Serial runs both in the same order: equal bitwise. On a threaded backend the atomics may add a
+// particle's few contact terms in another order (last bits), amplified as in
+// TrajectoryEqualsSerial: below 1e-9. With 2 threads and 600 particles the two blocks share a
+// boundary with many pairs across it (their appends to the other block's list are the ones a
+// mistake would lose: skipping them fails this test, checked).
+TEST(SoftKernels, OwnerBlocksEqualDevicePasses) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
+  sc.engine.kind = "soft";
+  const auto box = granmix::core::box_for_count(sc.mixture, 600);
+  const auto init = granmix::core::make_initial_state(sc.mixture, box, 3);
+  granmix::engine::SoftEngine<TestExecSpace> a(sc, box, init);
+  granmix::engine::SoftEngine<TestExecSpace> b(sc, box, init, TestExecSpace(), granmix::kernels::StepPath::kFlat);
+  constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, TestMemSpace>::accessible;
+  EXPECT_EQ(a.owner_blocks(), host ? TestExecSpace().concurrency() : 1);
+  EXPECT_EQ(b.owner_blocks(), 1);
+  a.step_n(1000);
+  b.step_n(1000);
+  const auto sa = a.snapshot(), sb = b.snapshot();
+  double err = 0;
+  for (std::size_t i = 0; i < sa.size(); ++i)
+    err = std::max({err, std::abs(mi(sa.x[i] - sb.x[i], sa.L)), std::abs(mi(sa.y[i] - sb.y[i], sa.L)),
+                    std::abs(mi(sa.z[i] - sb.z[i], sa.L)), std::abs(sa.vx[i] - sb.vx[i]),
+                    std::abs(sa.vy[i] - sb.vy[i]), std::abs(sa.vz[i] - sb.vz[i])});
+#if defined(GRANMIX_TEST_BACKEND_SERIAL)
+  EXPECT_EQ(err, 0.0);
+#else
+  EXPECT_LT(err, 1e-9);
+#endif
+  EXPECT_GT(a.observe().cpp, 0.1);  // there were collisions
+  EXPECT_EQ(a.observe().cpp, b.observe().cpp);
+}

@@ -87,14 +87,17 @@ class SoftEngine final : public SoftEngineBase {
 #endif
   using Vec = Kokkos::View<double*, Mem>;
 
-  SoftEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, ExecSpace exec = ExecSpace())
-      : exec_(exec), scene_(scene), box_(box) {
+  /// `path`: kernels::StepPath (kFlat: the device passes on any backend, for tests).
+  SoftEngine(const core::Scene& scene, const core::BoxCount& box, std::uint64_t seed, ExecSpace exec = ExecSpace(),
+             kernels::StepPath path = kernels::StepPath::kAuto)
+      : exec_(exec), scene_(scene), box_(box), path_(path) {
     core::Snapshot init = core::make_initial_state(scene.mixture, box, seed);
     setup(init, /*release=*/true);
   }
   /// Start from a given state (used by tests and to share a configuration with the event engine).
-  SoftEngine(const core::Scene& scene, const core::BoxCount& box, const core::Snapshot& init, ExecSpace exec = ExecSpace())
-      : exec_(exec), scene_(scene), box_(box) {
+  SoftEngine(const core::Scene& scene, const core::BoxCount& box, const core::Snapshot& init, ExecSpace exec = ExecSpace(),
+             kernels::StepPath path = kernels::StepPath::kAuto)
+      : exec_(exec), scene_(scene), box_(box), path_(path) {
     core::Snapshot& in = const_cast<core::Snapshot&>(init);  // only read: release = false
     setup(in, /*release=*/false);
   }
@@ -245,6 +248,9 @@ class SoftEngine final : public SoftEngineBase {
   double elastic_energy() const { return host_state()[SoftState::kEnergyElastic]; }
   double stiffness() const { return k_; }
   const kernels::PairList<Mem>& pair_list() const { return list_; }
+  /// Owner blocks of the step passes (kernels/neighbor.hpp, block_start): the host backend's
+  /// threads, 1 on devices or with kernels::StepPath::kFlat.
+  int owner_blocks() const { return touched_.blocks; }
 
  private:
   /// `release`: free each host array of `init` once it is on the device (the engine owns it).
@@ -365,8 +371,21 @@ class SoftEngine final : public SoftEngineBase {
     touched_.flag = Kokkos::View<int*, Mem>("granmix::soft::touched_flag", N_);
     touched_.last = Kokkos::View<int*, Mem>("granmix::soft::touched_last", N_);
     touched_.next = Kokkos::View<int*, Mem>("granmix::soft::touched_next", N_);
-    touched_.last_count = Kokkos::View<int, Mem>("granmix::soft::touched_last_count");
-    touched_.next_count = Kokkos::View<int, Mem>("granmix::soft::touched_next_count");
+    // Owner blocks (kernels/neighbor.hpp, block_start) on host backends: one per thread.
+    constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible;
+    touched_.owned = host && path_ == kernels::StepPath::kAuto;
+    touched_.blocks = touched_.owned ? std::max(1, static_cast<int>(exec_.concurrency())) : 1;
+    const int P = touched_.blocks;
+    touched_.last_count = Kokkos::View<int*, Mem>("granmix::soft::touched_last_count", P * kernels::kCountStride);
+    touched_.next_count = Kokkos::View<int*, Mem>("granmix::soft::touched_next_count", P * kernels::kCountStride);
+    touched_.block = Kokkos::View<int*, Mem>("granmix::soft::touched_block", P + 1);
+    {
+      auto h = Kokkos::create_mirror_view(touched_.block);
+      for (int t = 0; t <= P; ++t) h(t) = touched_.owned ? kernels::block_start(t, N_, P) : (t == 0 ? 0 : N_);
+      Kokkos::deep_copy(touched_.block, h);
+    }
+    list_.blocks = touched_.owned ? P : 0;
+    if (touched_.owned && P > 1) touched_.shared = Kokkos::View<int*, Mem>("granmix::soft::touched_shared", N_);
     max_overlap_ = Kokkos::View<double, Mem>("granmix::soft::max_overlap");
     {
       auto h = Kokkos::create_mirror_view(state_);
@@ -411,6 +430,7 @@ class SoftEngine final : public SoftEngineBase {
     kernels::finish_bin_order(bins_);
     kernels::build_pair_list(exec_, x_, y_, z_, species_, pairs_.cutoff, pairs_.sigma, L_, bins_,
                              skin_ / kernels::PairList<Mem>::kBuckets, list_);
+    if (touched_.shared.extent(0) > 0) kernels::share_marks(exec_, list_, touched_);
     // The kept velocity sums and |v|^2 bound, exactly from every v (integrate.hpp).
     kernels::velocity_sums(exec_, vx_, vy_, vz_, species_, mass_, S_,
                            Kokkos::subview(step_sums_, std::make_pair(0u, kernels::step_sum_count(S_))));
@@ -450,12 +470,18 @@ class SoftEngine final : public SoftEngineBase {
     // the kinetic sums into the second block of step_sums_).
     const unsigned block = kernels::step_sum_count(S_);
     const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
-    kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
-    kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
-      kernels::touched_kick(space, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
-                            SoftState::kScale, touched_.last, touched_.last_count, touched_.last_launch, dt_, L_,
-                            v_offset_, S_, post);
-    });
+    if (touched_.owned) {  // both passes in one, each thread on its own block
+      kernels::owned_drift_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
+                                SoftState::kScale, touched_.last, touched_.last_count, touched_.block, touched_.blocks,
+                                dt_, L_, v_offset_, S_, scaled_, post);
+    } else {
+      kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
+      kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
+        kernels::touched_kick(space, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
+                              SoftState::kScale, touched_.last, touched_.last_count, touched_.last_launch, dt_, L_,
+                              v_offset_, S_, post);
+      });
+    }
     Kokkos::deep_copy(step_sums_host_, step_sums_);  // the host mirror is made once, at setup
     // The largest |v|^2 is bounded by the kept bound times this step's s^2 and the touched
     // particles' new |v|^2 (finalize_step folds them alike on the device).
@@ -639,6 +665,7 @@ class SoftEngine final : public SoftEngineBase {
   kernels::PairTables<Mem> pairs_;
   kernels::CellBins<Mem> bins_;
   kernels::PairList<Mem> list_;
+  kernels::StepPath path_ = kernels::StepPath::kAuto;
   kernels::TouchedLists<Mem> touched_;
   Vec step_sums_;  ///< the kept velocity-sum block, touched_kick's block, the scale slot
   typename Vec::HostMirror step_sums_host_;
