@@ -66,6 +66,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   /// of the first `buckets` buckets (PairList::split); else item c visits pairs [c chunk, ...), as
   /// block `block0` (0: the one owner block; -1: no blocks).
   Kokkos::View<int*, MemSpace> split;
+  Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
   int blocks = 0, buckets = 0, block0 = -1;
   double L, invL, dt, half;
   double near2;    ///< (1.01 dt/2)^2: the square of h / |dv| in the touch test
@@ -79,8 +80,10 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
     double energy_sum = 0, virial_sum = 0, worst = 0;
     if (blocks > 1) {
+      const double start = host_clock();
       for (int k = 0; k < buckets; ++k)
         span(split(k * (blocks + 1) + c), split(k * (blocks + 1) + c + 1), c, sums, energy_sum, virial_sum, worst);
+      if (seconds.extent(0) > 0) seconds(c * kSecondsStride) += host_clock() - start;
     } else {
       const int p0 = c * chunk, p1 = p0 + chunk < n ? p0 + chunk : n;
       span(p0, p1, block0, sums, energy_sum, virial_sum, worst);
@@ -336,6 +339,7 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
     f.block0 = 0;
     if (list.blocks > 1) {
       f.split = list.split;
+      f.seconds = touched->seconds;
       f.blocks = list.blocks;
       f.buckets = list.active_buckets(reach);
       items = list.blocks;
@@ -449,11 +453,13 @@ template <class PosView, class SpeciesView, class MassView, class MemSpace>
 struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, MassView, MemSpace>> {
   TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace> acc;
   Kokkos::View<int*, MemSpace> last, last_count, block;
+  Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
   bool zero_last = true;
 
   OwnedAccelerations(unsigned n) : ArraySum<OwnedAccelerations>(n), acc(n) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* ks) const {
+    const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
     if (zero_last)
       for_each_in_block(last, last_count, block, t, [&](const int i) {
         acc.ax(i) = 0.0;
@@ -461,6 +467,7 @@ struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, Ma
         acc.az(i) = 0.0;
       });
     for_each_in_block(acc.list, acc.count, block, t, [&](const int i) { acc.accelerate(i, ks); });
+    if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };
 
@@ -559,6 +566,7 @@ int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const Po
     o.last = tl.last;
     o.last_count = tl.last_count;
     o.block = tl.block;
+    o.seconds = tl.seconds;
     o.zero_last = !zero_all;
     Kokkos::parallel_reduce("granmix::soft::owned_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.blocks), o,
                             Kokkos::subview(sums, std::make_pair(ko, count)));

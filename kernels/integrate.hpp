@@ -304,13 +304,16 @@ struct OwnedDriftKick : ArraySum<OwnedDriftKick<PosView, SpeciesView, MassView, 
   Drift<PosView, MemSpace, Scale> drift;
   TouchedKick<PosView, SpeciesView, MassView, MemSpace> kick;
   Kokkos::View<int*, MemSpace> block;
+  Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
 
   OwnedDriftKick(const TouchedKick<PosView, SpeciesView, MassView, MemSpace>& k, unsigned n)
       : ArraySum<OwnedDriftKick, true>(n), kick(k) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
+    const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
     drift.run(block(t), block(t + 1));
     for_each_in_block(kick.list, kick.count, block, t, [&](const int i) { kick.kick(i, sums); });
+    if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };
 
@@ -321,7 +324,7 @@ void owned_drift_kick(const ExecSpace& exec, const PosView& x, const PosView& y,
                       const SpeciesView& species, const MassView& mass, const Kokkos::View<double*, MemSpace>& state,
                       int scale_index, const Kokkos::View<int*, MemSpace>& list,
                       const Kokkos::View<int*, MemSpace>& count, const Kokkos::View<int*, MemSpace>& block,
-                      int blocks, double dt, double L, double complete, int S, bool scale,
+                      const Kokkos::View<double*, MemSpace>& seconds, int blocks, double dt, double L, double complete, int S, bool scale,
                       const SumView& out) {
   const auto k =
       make_touched_kick(x, y, z, vx, vy, vz, ax, ay, az, species, mass, state, scale_index, list, count, dt, L, complete, S);
@@ -339,6 +342,7 @@ void owned_drift_kick(const ExecSpace& exec, const PosView& x, const PosView& y,
     f.drift.dt = dt;
     f.drift.L = L;
     f.block = block;
+    f.seconds = seconds;
     Kokkos::parallel_reduce(scale ? "granmix::soft::owned_scale_drift_kick" : "granmix::soft::owned_drift_kick",
                             Kokkos::RangePolicy<ExecSpace>(exec, 0, blocks), f, out);
   };

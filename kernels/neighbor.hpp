@@ -8,6 +8,7 @@
 /// Rows are sorted by neighbour index, so the list (and every force sum) is independent of the
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
+#include <chrono>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -358,10 +359,53 @@ KOKKOS_INLINE_FUNCTION int block_start(const int t, const int N, const int P) {
   return i < N ? i : N;
 }
 
+/// Owner blocks that follow the threads' speeds (measured: a vCPU of this machine runs at times
+/// 0.7x the other; a clustering gas has more pairs in some blocks): given the blocks' first chunks
+/// `bounds` (P + 1 of them, bounds[P] = C chunks) and the seconds each block's thread spent in the
+/// step passes since they were set, the new bounds give each block a share of the chunks
+/// proportional to its measured rate (chunks per second), moved halfway from the old share (the
+/// timings are noisy), every block at least one chunk where C >= P. Blocks without a positive
+/// time keep their size.
+inline std::vector<int> balance_blocks(const std::vector<int>& bounds, const std::vector<double>& seconds) {
+  const int P = static_cast<int>(bounds.size()) - 1, C = bounds[P];
+  std::vector<double> rate(P), size(P);
+  double total = 0;
+  for (int t = 0; t < P; ++t) {
+    size[t] = bounds[t + 1] - bounds[t];
+    if (!(seconds[t] > 0) || size[t] <= 0) return bounds;
+    rate[t] = size[t] / seconds[t];
+    total += rate[t];
+  }
+  std::vector<int> out(P + 1, 0);
+  double at = 0;
+  const int least = C >= P ? 1 : 0;
+  for (int t = 0; t < P; ++t) {
+    at += 0.5 * (size[t] + C * rate[t] / total);
+    int b = static_cast<int>(at + 0.5);
+    b = b < out[t] + least ? out[t] + least : b;            // at least one chunk in block t
+    b = b > C - least * (P - 1 - t) ? C - least * (P - 1 - t) : b;  // and in each later one
+    out[t + 1] = b;
+  }
+  out[P] = C;
+  return out;
+}
+
 /// Ints per owner block in TouchedLists' counts: block o's own count at o kCountStride, its
 /// foreign count at o kCountStride + kForeignCount (each on its own 64-byte cache line).
 constexpr int kCountStride = 32;
 constexpr int kForeignCount = 16;
+
+/// Seconds on the host clock (0 in device code): the owner-block passes time their work items.
+KOKKOS_INLINE_FUNCTION double host_clock() {
+#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+  return 0.0;
+#else
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+#endif
+}
+
+/// Doubles between two owner blocks' timers in TouchedLists::seconds (a cache line each).
+constexpr int kSecondsStride = 8;
 
 /// The touched lists of the soft engine's step: the particles that got a force at the last step
 /// (`last`) and those that get one in this step (`next`, appended by the pair pass; `flag` is zero
@@ -376,6 +420,9 @@ constexpr int kForeignCount = 16;
 template <class MemSpace>
 struct TouchedLists {
   Kokkos::View<int*, MemSpace> flag, last, next, shared;
+  /// owned, blocks > 1: seconds(t kSecondsStride) accumulates the time block t's work items took
+  /// in the step passes (balance_blocks).
+  Kokkos::View<double*, MemSpace> seconds;
   Kokkos::View<int*, MemSpace> last_count, next_count;  ///< blocks x kCountStride
   Kokkos::View<int*, MemSpace> block;                   ///< blocks + 1 block starts
   int blocks = 1;
@@ -421,10 +468,12 @@ struct PairList {
   int bucket_end[kBuckets] = {};              ///< host: pairs [0, bucket_end[b]) have build gap < (b + 1) width
   double width = 0;                           ///< bucket width (length)
   int total = 0;                              ///< pairs
-  /// Owner blocks (set before a build; host backends): with blocks = P > 0 a build also fills
-  /// split(k (P + 1) + t), the first pair of bucket k whose first particle is in block t or later
-  /// (t = P: the bucket's end). 0: not kept.
+  /// Owner blocks (set before a build; host backends): with blocks = P > 0 and their first chunks
+  /// block_chunks (P + 1, the last the chunk count) a build also fills split(k (P + 1) + t), the
+  /// first pair of bucket k whose first particle is in block t or later (t = P: the bucket's
+  /// end). 0: not kept.
   int blocks = 0;
+  std::vector<int> block_chunks;
   Kokkos::View<int*, MemSpace> split;
 
   /// The number of leading pairs that contain every pair whose build gap is below `reach`
@@ -654,7 +703,7 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
       if (pl.split.extent(0) != static_cast<std::size_t>(K * (P + 1)))
         pl.split = Kokkos::View<int*, MemSpace>("granmix::soft::pair_block_split", K * (P + 1));
       for (int k = 0; k < K; ++k)
-        for (int t = 0; t <= P; ++t) pl.split.data()[k * (P + 1) + t] = counts.data()[k * C + block_chunk(t, N, P)];
+        for (int t = 0; t <= P; ++t) pl.split.data()[k * (P + 1) + t] = counts.data()[k * C + pl.block_chunks[t]];
     }
   }
 }

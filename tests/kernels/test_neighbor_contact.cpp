@@ -553,7 +553,8 @@ TEST(SoftKernels, TrajectoryEqualsSerial) {
 // particle's few contact terms in another order (last bits), amplified as in
 // TrajectoryEqualsSerial: below 1e-9. With 2 threads and 600 particles the two blocks share a
 // boundary with many pairs across it (their appends to the other block's list are the ones a
-// mistake would lose: skipping them fails this test, checked).
+// mistake would lose: skipping them fails this test, checked), and the blocks start uneven and
+// move at later builds.
 TEST(SoftKernels, OwnerBlocksEqualDevicePasses) {
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
@@ -565,8 +566,22 @@ TEST(SoftKernels, OwnerBlocksEqualDevicePasses) {
   constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, TestMemSpace>::accessible;
   EXPECT_EQ(a.owner_blocks(), host ? TestExecSpace().concurrency() : 1);
   EXPECT_EQ(b.owner_blocks(), 1);
-  a.step_n(1000);
-  b.step_n(1000);
+  // Uneven blocks (where there are two or more), each taken at the next build: 1/5 and 4/5 of
+  // the chunks for the first half of the run, 4/5 and 1/5 for the second; the balance moves them
+  // at the builds in between as the threads' timings say. So the run passes blocks that change.
+  const int P = a.owner_blocks(), C = a.owner_block_chunks().back();
+  auto uneven = [&](int num) {
+    std::vector<int> c(P + 1, C);
+    for (int t = 0; t < P; ++t) c[t] = t == 0 ? 0 : std::min(C, num * C / 5 + (t - 1));
+    return c;
+  };
+  for (int phase = 0; phase < 2; ++phase) {
+    if (P > 1) a.set_owner_block_chunks(uneven(phase == 0 ? 1 : 4));
+    const auto builds = a.stats().list_builds;
+    a.step_n(500);
+    b.step_n(500);
+    EXPECT_GT(a.stats().list_builds, builds);  // the blocks were taken
+  }
   const auto sa = a.snapshot(), sb = b.snapshot();
   double err = 0;
   for (std::size_t i = 0; i < sa.size(); ++i)
@@ -580,4 +595,34 @@ TEST(SoftKernels, OwnerBlocksEqualDevicePasses) {
 #endif
   EXPECT_GT(a.observe().cpp, 0.1);  // there were collisions
   EXPECT_EQ(a.observe().cpp, b.observe().cpp);
+}
+
+// Owner blocks follow the measured speeds: a block whose thread took twice as long per chunk
+// gets a third of the chunks instead of a half, moved halfway (the timings are noisy): 100
+// chunks split 50/50 with times 2 s and 1 s go to 42/58 (50 -> (50 + 33.3)/2 = 41.7, rounded).
+// Equal rates with equal blocks keep them; a block without a measured time keeps them all; every
+// block keeps at least one chunk.
+TEST(SoftKernels, OwnerBlocksFollowMeasuredSpeed) {
+  using granmix::kernels::balance_blocks;
+  EXPECT_EQ(balance_blocks({0, 50, 100}, {2.0, 1.0}), (std::vector<int>{0, 42, 100}));
+  EXPECT_EQ(balance_blocks({0, 50, 100}, {1.0, 1.0}), (std::vector<int>{0, 50, 100}));
+  // Equally fast threads with unequal blocks: halfway to equal blocks.
+  EXPECT_EQ(balance_blocks({0, 30, 100}, {3.0, 7.0}), (std::vector<int>{0, 40, 100}));
+  EXPECT_EQ(balance_blocks({0, 50, 100}, {0.0, 1.0}), (std::vector<int>{0, 50, 100}));
+  // Four blocks, one slow thread: its share shrinks, the others grow equally.
+  const auto b = balance_blocks({0, 25, 50, 75, 100}, {1.0, 1.0, 4.0, 1.0});
+  EXPECT_EQ(b.front(), 0);
+  EXPECT_EQ(b.back(), 100);
+  // rates 25, 25, 6.25, 25 chunks/s: shares 30.8, 30.8, 7.7, 30.8, halfway 27.9, 27.9, 16.3, 27.9
+  EXPECT_EQ(b, (std::vector<int>{0, 28, 56, 72, 100}));
+  // Repeated with the same speeds, the split converges to the rates' proportions (1 : 2).
+  std::vector<int> c{0, 50, 100};
+  for (int k = 0; k < 20; ++k) {
+    const double n0 = c[1] - c[0], n1 = c[2] - c[1];
+    c = balance_blocks(c, {n0 / 1.0, n1 / 2.0});  // thread 1 twice as fast
+  }
+  EXPECT_NEAR(c[1], 33, 1);
+  // Far more threads than chunks' room: still at least one chunk each.
+  const auto d = balance_blocks({0, 1, 2, 3}, {1.0, 1.0, 100.0});
+  EXPECT_EQ(d, (std::vector<int>{0, 1, 2, 3}));
 }

@@ -251,6 +251,21 @@ class SoftEngine final : public SoftEngineBase {
   /// Owner blocks of the step passes (kernels/neighbor.hpp, block_start): the host backend's
   /// threads, 1 on devices or with kernels::StepPath::kFlat.
   int owner_blocks() const { return touched_.blocks; }
+  /// The owner blocks' first chunks of kernels::kPairRows particles (owner_blocks() + 1 values,
+  /// the last the chunk count); they follow the threads' measured speeds from build to build.
+  const std::vector<int>& owner_block_chunks() const { return list_.block_chunks; }
+  /// Owner blocks to take at the next list build instead of the measured balance (tests; a user
+  /// who knows the cost of the blocks). Throws core::InputError unless `chunks` has
+  /// owner_blocks() + 1 non-decreasing values from 0 to the chunk count.
+  void set_owner_block_chunks(const std::vector<int>& chunks) {
+    const int P = touched_.blocks, C = (N_ + kernels::kPairRows - 1) / kernels::kPairRows;
+    bool ok = touched_.owned && static_cast<int>(chunks.size()) == P + 1 && chunks.front() == 0 && chunks.back() == C;
+    for (int t = 0; ok && t < P; ++t) ok = chunks[t] <= chunks[t + 1];
+    if (!ok)
+      throw core::InputError("soft engine: owner block chunks must be " + std::to_string(P + 1) +
+                             " non-decreasing values from 0 to " + std::to_string(C) + " (owner blocks on a host backend)");
+    pending_chunks_ = chunks;
+  }
 
  private:
   /// `release`: free each host array of `init` once it is on the device (the engine owns it).
@@ -379,13 +394,14 @@ class SoftEngine final : public SoftEngineBase {
     touched_.last_count = Kokkos::View<int*, Mem>("granmix::soft::touched_last_count", P * kernels::kCountStride);
     touched_.next_count = Kokkos::View<int*, Mem>("granmix::soft::touched_next_count", P * kernels::kCountStride);
     touched_.block = Kokkos::View<int*, Mem>("granmix::soft::touched_block", P + 1);
-    {
-      auto h = Kokkos::create_mirror_view(touched_.block);
-      for (int t = 0; t <= P; ++t) h(t) = touched_.owned ? kernels::block_start(t, N_, P) : (t == 0 ? 0 : N_);
-      Kokkos::deep_copy(touched_.block, h);
-    }
     list_.blocks = touched_.owned ? P : 0;
-    if (touched_.owned && P > 1) touched_.shared = Kokkos::View<int*, Mem>("granmix::soft::touched_shared", N_);
+    list_.block_chunks.assign(P + 1, 0);
+    for (int t = 0; t <= P; ++t) list_.block_chunks[t] = kernels::block_chunk(t, N_, P);
+    set_blocks();
+    if (touched_.owned && P > 1) {
+      touched_.shared = Kokkos::View<int*, Mem>("granmix::soft::touched_shared", N_);
+      touched_.seconds = Kokkos::View<double*, Mem>("granmix::soft::block_seconds", P * kernels::kSecondsStride);
+    }
     max_overlap_ = Kokkos::View<double, Mem>("granmix::soft::max_overlap");
     {
       auto h = Kokkos::create_mirror_view(state_);
@@ -412,9 +428,41 @@ class SoftEngine final : public SoftEngineBase {
     return s.str();
   }
 
+  /// Owner blocks' particle starts from list_.block_chunks (one block on devices).
+  void set_blocks() {
+    auto h = Kokkos::create_mirror_view(touched_.block);
+    const int P = touched_.blocks;
+    for (int t = 0; t <= P; ++t)
+      h(t) = touched_.owned ? std::min(N_, list_.block_chunks[t] * kernels::kPairRows) : (t == 0 ? 0 : N_);
+    Kokkos::deep_copy(touched_.block, h);
+  }
+
+  /// Owner blocks resized to the threads' measured speed since the last build (balance_blocks);
+  /// at a build the touched lists start afresh, so the blocks may move. Host memory: read and
+  /// reset directly.
+  void balance() {
+    const int P = touched_.blocks;
+    if (!pending_chunks_.empty()) {
+      list_.block_chunks.swap(pending_chunks_);
+      pending_chunks_.clear();
+      set_blocks();
+      return;
+    }
+    if (touched_.seconds.extent(0) == 0) return;
+    exec_.fence();
+    std::vector<double> sec(P);
+    for (int t = 0; t < P; ++t) {
+      sec[t] = touched_.seconds.data()[t * kernels::kSecondsStride];
+      touched_.seconds.data()[t * kernels::kSecondsStride] = 0.0;
+    }
+    list_.block_chunks = kernels::balance_blocks(list_.block_chunks, sec);
+    set_blocks();
+  }
+
   /// Bin, permute every per-particle View into bin order (the b* force accumulators are zero
   /// here, so they serve as the scratch buffers and are zeroed again), then build the list.
   void rebuild() {
+    balance();
     kernels::bin_particles(exec_, x_, y_, z_, species_, S_, L_, cut_min_, bins_);
     kernels::gather3(exec_, bins_, x_, y_, z_, bx_, by_, bz_);
     rotate3(x_, y_, z_);
@@ -472,8 +520,8 @@ class SoftEngine final : public SoftEngineBase {
     const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
     if (touched_.owned) {  // both passes in one, each thread on its own block
       kernels::owned_drift_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
-                                SoftState::kScale, touched_.last, touched_.last_count, touched_.block, touched_.blocks,
-                                dt_, L_, v_offset_, S_, scaled_, post);
+                                SoftState::kScale, touched_.last, touched_.last_count, touched_.block,
+                                touched_.seconds, touched_.blocks, dt_, L_, v_offset_, S_, scaled_, post);
     } else {
       kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
       kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
@@ -666,6 +714,7 @@ class SoftEngine final : public SoftEngineBase {
   kernels::CellBins<Mem> bins_;
   kernels::PairList<Mem> list_;
   kernels::StepPath path_ = kernels::StepPath::kAuto;
+  std::vector<int> pending_chunks_;  ///< set_owner_block_chunks, taken at the next build
   kernels::TouchedLists<Mem> touched_;
   Vec step_sums_;  ///< the kept velocity-sum block, touched_kick's block, the scale slot
   typename Vec::HostMirror step_sums_host_;
