@@ -20,6 +20,13 @@
 /// small copy per step (the kept |v|^2 bound, the touched particles' largest |v|^2, the factor s)
 /// and, on host backends, the touched count; the state View at checks and samples.
 ///
+/// Owner blocks (host backends, kernels/neighbor.hpp: block_start, TouchedLists): thread t owns
+/// a block of the particles in every pass (drift and kick fused, the pair pass over the pairs whose
+/// first particle is its, its touched list, its accelerations), so its particles' cache lines stay
+/// in its core; each rebuild moves the blocks toward the threads' measured speeds (balance()). On
+/// devices, or with kernels::StepPath::kFlat, the passes above run as separate kernels over all
+/// particles and list entries.
+///
 /// Storage order: the per-particle Views are in the bin order of the last rebuild; id_ maps a
 /// slot to the particle's original index, and snapshot() and error messages use the original
 /// order. Between steps the velocity Views hold v + a dt/2 short of the full-step velocity
@@ -77,8 +84,9 @@ template <class ExecSpace>
 class SoftEngine final : public SoftEngineBase {
  public:
   using Mem = typename ExecSpace::memory_space;
-  /// The space of the short passes (the touched lists, finalize): Serial on a threaded host
-  /// backend, where a fork/join of all threads costs more than such a pass; else ExecSpace.
+  /// The space of the short passes (finalize; the touched lists without owner blocks): Serial on
+  /// a threaded host backend, where a fork/join of all threads costs more than such a pass; else
+  /// ExecSpace.
 #if defined(KOKKOS_ENABLE_SERIAL)
   using Small = std::conditional_t<Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible, Kokkos::Serial,
                                    ExecSpace>;
