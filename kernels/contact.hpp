@@ -57,13 +57,13 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
   /// Touched list (empty Views: not kept): every particle that gets a force is appended once to
   /// its owner block's part of `touched` (flag 0 -> 1; the counts in `touched_count`,
-  /// TouchedLists' layout; `owners` blocks starting at `block`). `shared`: TouchedLists::shared
-  /// (empty: no particle is in a pair across blocks).
-  Kokkos::View<int*, MemSpace> flag, touched, touched_count, block, shared;
-  int owners = 1;
+  /// TouchedLists' layout; `owners` blocks of `segments` segments starting at `seg`, the list parts
+  /// at `region`). `shared`: TouchedLists::shared (empty: no particle is in a pair across blocks).
+  Kokkos::View<int*, MemSpace> flag, touched, touched_count, seg, region, shared;
+  int owners = 1, segments = 1;
   bool mark = false;
-  /// Owner blocks (`blocks` > 1, host backends): work item t visits the pairs of block t in each
-  /// of the first `buckets` buckets (PairList::split); else item c visits pairs [c chunk, ...), as
+  /// Owner blocks (`blocks` > 1, host backends): work item t visits the pairs of block t's
+  /// segments in each of the first `buckets` buckets (PairList::split); else item c visits pairs [c chunk, ...), as
   /// block `block0` (0: the one owner block; -1: no blocks).
   Kokkos::View<int*, MemSpace> split;
   Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
@@ -82,7 +82,9 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     if (blocks > 1) {
       const double start = host_clock();
       for (int k = 0; k < buckets; ++k)
-        span(split(k * (blocks + 1) + c), split(k * (blocks + 1) + c + 1), c, sums, energy_sum, virial_sum, worst);
+        for (int g = c; g < segments; g += blocks)
+          span(split(k * (segments + 1) + g), split(k * (segments + 1) + g + 1), c, sums, energy_sum, virial_sum,
+               worst);
       if (seconds.extent(0) > 0) seconds(c * kSecondsStride) += host_clock() - start;
     } else {
       const int p0 = c * chunk, p1 = p0 + chunk < n ? p0 + chunk : n;
@@ -144,17 +146,17 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     if (alone(q, t)) {
       if (flag(q) != 0) return;
       flag(q) = 1;
-      const int o = t >= 0 ? t : owner_of(block, owners, q);  // Serial without blocks: block 0
-      touched(block(o) + touched_count(o * kCountStride)++) = q;
+      const int o = t >= 0 ? t : owner_of(seg, segments, owners, q);  // Serial without blocks: block 0
+      touched(region(o) + touched_count(o * kCountStride)++) = q;
     } else if (Kokkos::atomic_exchange(&flag(q), 1) == 0) {
       if (t < 0) {  // no blocks (one): the own count, atomic
-        touched(block(0) + Kokkos::atomic_fetch_add(&touched_count(0), 1)) = q;
+        touched(region(0) + Kokkos::atomic_fetch_add(&touched_count(0), 1)) = q;
       } else {
-        const int o = owner_of(block, owners, q);
+        const int o = owner_of(seg, segments, owners, q);
         if (o == t)  // only this thread writes its own count
-          touched(block(t) + touched_count(t * kCountStride)++) = q;
+          touched(region(t) + touched_count(t * kCountStride)++) = q;
         else
-          touched(block(o + 1) - 1 - Kokkos::atomic_fetch_add(&touched_count(o * kCountStride + kForeignCount), 1)) = q;
+          touched(region(o + 1) - 1 - Kokkos::atomic_fetch_add(&touched_count(o * kCountStride + kForeignCount), 1)) = q;
       }
     }
   }
@@ -320,8 +322,10 @@ int pair_pass(const ExecSpace& exec, const PosView& x, const PosView& y, const P
     f.flag = touched->flag;
     f.touched = touched->next;
     f.touched_count = touched->next_count;
-    f.block = touched->block;
+    f.seg = touched->seg;
+    f.region = touched->region;
     f.owners = touched->blocks;
+    f.segments = touched->blocks * touched->groups;
     f.shared = touched->shared;
     f.mark = true;
   }
@@ -394,13 +398,22 @@ void contact_forces(const ExecSpace& exec, const PosView& x, const PosView& y, c
 /// Every particle counts as touched at the last step (after the setup's full force pass).
 template <class ExecSpace, class MemSpace>
 void touch_all(const ExecSpace& exec, TouchedLists<MemSpace>& tl, int n) {
-  const auto last = tl.last, block = tl.block, count = tl.last_count;
+  const auto last = tl.last, seg = tl.seg, region = tl.region, count = tl.last_count;
+  const int P = tl.blocks, G = tl.groups;
+  if (P * G == 1) {  // one block of one segment: the list is the identity
+    Kokkos::parallel_for(
+        "granmix::soft::touch_all", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) { last(i) = i; });
+  } else {  // block t's particles, segment by segment, into its part of the list
+    Kokkos::parallel_for(
+        "granmix::soft::touch_all", Kokkos::RangePolicy<ExecSpace>(exec, 0, P), KOKKOS_LAMBDA(const int t) {
+          int e = region(t);
+          for (int g = t; g < P * G; g += P)
+            for (int i = seg(g); i < seg(g + 1); ++i) last(e++) = i;
+        });
+  }
   Kokkos::parallel_for(
-      "granmix::soft::touch_all", Kokkos::RangePolicy<ExecSpace>(exec, 0, n), KOKKOS_LAMBDA(const int i) { last(i) = i; });
-  Kokkos::parallel_for(
-      "granmix::soft::touch_all_counts", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.blocks),
-      KOKKOS_LAMBDA(const int o) {
-        count(o * kCountStride) = block(o + 1) - block(o);
+      "granmix::soft::touch_all_counts", Kokkos::RangePolicy<ExecSpace>(exec, 0, P), KOKKOS_LAMBDA(const int o) {
+        count(o * kCountStride) = region(o + 1) - region(o);
         count(o * kCountStride + kForeignCount) = 0;
       });
   Kokkos::deep_copy(exec, tl.next_count, 0);
@@ -452,7 +465,7 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
 template <class PosView, class SpeciesView, class MassView, class MemSpace>
 struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, MassView, MemSpace>> {
   TouchedAccelerations<PosView, SpeciesView, MassView, MemSpace> acc;
-  Kokkos::View<int*, MemSpace> last, last_count, block;
+  Kokkos::View<int*, MemSpace> last, last_count, region;
   Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
   bool zero_last = true;
 
@@ -461,34 +474,35 @@ struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, Ma
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* ks) const {
     const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
     if (zero_last)
-      for_each_in_block(last, last_count, block, t, [&](const int i) {
+      for_each_in_block(last, last_count, region, t, [&](const int i) {
         acc.ax(i) = 0.0;
         acc.ay(i) = 0.0;
         acc.az(i) = 0.0;
       });
-    for_each_in_block(acc.list, acc.count, block, t, [&](const int i) { acc.accelerate(i, ks); });
+    for_each_in_block(acc.list, acc.count, region, t, [&](const int i) { acc.accelerate(i, ks); });
     if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };
 
-/// TouchedLists::shared from a list built with owner blocks (PairList::blocks = tl.blocks > 1):
-/// 1 at both particles of every pair whose particles are in different blocks, else 0.
+/// TouchedLists::shared from a list built with owner blocks (PairList::blocks = tl.blocks > 1,
+/// seg_chunks those of tl.seg): 1 at both particles of every pair whose particles are in
+/// different blocks, else 0.
 template <class ExecSpace, class MemSpace>
 void share_marks(const ExecSpace& exec, const PairList<MemSpace>& list, const TouchedLists<MemSpace>& tl) {
   constexpr int K = PairList<MemSpace>::kBuckets;
-  const auto shared = tl.shared, block = tl.block, split = list.split, first = list.first, second = list.second;
-  const int P = list.blocks;
+  const auto shared = tl.shared, seg = tl.seg, split = list.split, first = list.first, second = list.second;
+  const int P = list.blocks, n = tl.blocks * tl.groups;
   Kokkos::deep_copy(exec, shared, 0);
   Kokkos::parallel_for(
       "granmix::soft::share_marks", Kokkos::RangePolicy<ExecSpace>(exec, 0, P), KOKKOS_LAMBDA(const int t) {
-        const int b0 = block(t), b1 = block(t + 1);
         for (int k = 0; k < K; ++k)
-          for (int p = split(k * (P + 1) + t); p < split(k * (P + 1) + t + 1); ++p) {
-            const int j = second(p);
-            if (j >= b0 && j < b1) continue;
-            Kokkos::atomic_exchange(&shared(first(p)), 1);
-            Kokkos::atomic_exchange(&shared(j), 1);
-          }
+          for (int g = t; g < n; g += P)
+            for (int p = split(k * (n + 1) + g); p < split(k * (n + 1) + g + 1); ++p) {
+              const int j = second(p);
+              if (owner_of(seg, n, P, j) == t) continue;
+              Kokkos::atomic_exchange(&shared(first(p)), 1);
+              Kokkos::atomic_exchange(&shared(j), 1);
+            }
       });
 }
 
@@ -565,7 +579,7 @@ int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const Po
     o.acc.S = S;
     o.last = tl.last;
     o.last_count = tl.last_count;
-    o.block = tl.block;
+    o.region = tl.region;
     o.seconds = tl.seconds;
     o.zero_last = !zero_all;
     Kokkos::parallel_reduce("granmix::soft::owned_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, tl.blocks), o,

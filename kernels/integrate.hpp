@@ -295,24 +295,25 @@ void touched_kick(const ExecSpace& exec, const PosView& x, const PosView& y, con
   Kokkos::parallel_reduce("granmix::soft::touched_kick", Kokkos::RangePolicy<ExecSpace>(exec, 0, launch), f, out);
 }
 
-/// Owner blocks (host backends; contact.hpp, TouchedLists::owned), work item t of `block`'s
-/// blocks: the drift of block t's particles, then the kick of its touched ones (its part of
+/// Owner blocks (host backends; neighbor.hpp, TouchedLists::owned), work item t of `blocks`:
+/// the drift of block t's particles (its segments), then the kick of its touched ones (its part of
 /// kick.list, TouchedLists' layout), into the step-sum block as
 /// touched_kick. One pass and one fork/join for both; every particle it writes is its own.
 template <class PosView, class SpeciesView, class MassView, class MemSpace, bool Scale>
 struct OwnedDriftKick : ArraySum<OwnedDriftKick<PosView, SpeciesView, MassView, MemSpace, Scale>, true> {
   Drift<PosView, MemSpace, Scale> drift;
   TouchedKick<PosView, SpeciesView, MassView, MemSpace> kick;
-  Kokkos::View<int*, MemSpace> block;
-  Kokkos::View<double*, MemSpace> seconds;  ///< TouchedLists::seconds (empty: not timed)
+  Kokkos::View<int*, MemSpace> seg, region;  ///< TouchedLists::seg and region
+  Kokkos::View<double*, MemSpace> seconds;    ///< TouchedLists::seconds (empty: not timed)
+  int blocks = 1, segments = 1;
 
   OwnedDriftKick(const TouchedKick<PosView, SpeciesView, MassView, MemSpace>& k, unsigned n)
       : ArraySum<OwnedDriftKick, true>(n), kick(k) {}
 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
     const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
-    drift.run(block(t), block(t + 1));
-    for_each_in_block(kick.list, kick.count, block, t, [&](const int i) { kick.kick(i, sums); });
+    for (int g = t; g < segments; g += blocks) drift.run(seg(g), seg(g + 1));
+    for_each_in_block(kick.list, kick.count, region, t, [&](const int i) { kick.kick(i, sums); });
     if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };
@@ -323,8 +324,9 @@ void owned_drift_kick(const ExecSpace& exec, const PosView& x, const PosView& y,
                       const PosView& vy, const PosView& vz, const PosView& ax, const PosView& ay, const PosView& az,
                       const SpeciesView& species, const MassView& mass, const Kokkos::View<double*, MemSpace>& state,
                       int scale_index, const Kokkos::View<int*, MemSpace>& list,
-                      const Kokkos::View<int*, MemSpace>& count, const Kokkos::View<int*, MemSpace>& block,
-                      const Kokkos::View<double*, MemSpace>& seconds, int blocks, double dt, double L, double complete, int S, bool scale,
+                      const Kokkos::View<int*, MemSpace>& count, const Kokkos::View<int*, MemSpace>& seg,
+                      const Kokkos::View<int*, MemSpace>& region, const Kokkos::View<double*, MemSpace>& seconds,
+                      int blocks, int groups, double dt, double L, double complete, int S, bool scale,
                       const SumView& out) {
   const auto k =
       make_touched_kick(x, y, z, vx, vy, vz, ax, ay, az, species, mass, state, scale_index, list, count, dt, L, complete, S);
@@ -341,8 +343,11 @@ void owned_drift_kick(const ExecSpace& exec, const PosView& x, const PosView& y,
     f.drift.chunk = 0;
     f.drift.dt = dt;
     f.drift.L = L;
-    f.block = block;
+    f.seg = seg;
+    f.region = region;
     f.seconds = seconds;
+    f.blocks = blocks;
+    f.segments = blocks * groups;
     Kokkos::parallel_reduce(scale ? "granmix::soft::owned_scale_drift_kick" : "granmix::soft::owned_drift_kick",
                             Kokkos::RangePolicy<ExecSpace>(exec, 0, blocks), f, out);
   };

@@ -344,12 +344,14 @@ void build_neighbor_list(const ExecSpace& exec, const PosView& x, const PosView&
 /// so a chunk boundary splits every bucket.
 constexpr int kPairRows = 64;
 
-/// Owner blocks (host backends with several threads): block t of P holds the particles
-/// [block_start(t), block_start(t + 1)), whole chunks of kPairRows rows (so the blocks' Views
-/// share no cache line). Every pass of a step gives block t to work item t of P, the same thread
-/// each time (a static schedule), so the data a thread writes stays in its core's cache: passing a
-/// particle's lines between cores costs more than the pass itself (this machine, 32 768
-/// particles: a drift after the other thread read the positions takes 3.5x as long).
+/// Owner blocks (host backends with several threads): block t of P holds whole chunks of
+/// kPairRows rows (so the blocks' Views share no cache line): one slab of each size class (the
+/// bin order is class by class, each class in cell order), i.e. the segments s = g P + t of the
+/// G P segments in index order (TouchedLists::seg). Every pass of a step gives block t to work item
+/// t of P, the same thread each time (a static schedule), so the data a thread writes stays in
+/// its core's cache: passing a particle's lines between cores costs more than the pass itself
+/// (this machine, 32 768 particles: a drift after the other thread read the positions takes 3.5x
+/// as long). block_chunk/block_start: the even split of one class's chunks.
 KOKKOS_INLINE_FUNCTION int block_chunk(const int t, const int N, const int P) {
   const long C = (N + kPairRows - 1) / kPairRows;
   return static_cast<int>(C * t / P);
@@ -409,8 +411,8 @@ constexpr int kSecondsStride = 8;
 
 /// The touched lists of the soft engine's step: the particles that got a force at the last step
 /// (`last`) and those that get one in this step (`next`, appended by the pair pass; `flag` is zero
-/// between steps). Each list is kept per owner block (block_start): block o's part of it is
-/// [block(o), block(o + 1)); the particles its own thread appended fill it from the start (the own
+/// between steps). Each list is kept per owner block: block o's part of it is
+/// [region(o), region(o + 1)) (as many entries as the block has particles); the particles its own thread appended fill it from the start (the own
 /// count, plain adds: only that thread writes it), those another thread appended (a pair across
 /// two blocks) from the end (the foreign count, atomic adds). for_each_in_block visits both.
 /// `owned`: the step passes give block t to work item t (host backends); else one block
@@ -424,25 +426,28 @@ struct TouchedLists {
   /// in the step passes (balance_blocks).
   Kokkos::View<double*, MemSpace> seconds;
   Kokkos::View<int*, MemSpace> last_count, next_count;  ///< blocks x kCountStride
-  Kokkos::View<int*, MemSpace> block;                   ///< blocks + 1 block starts
-  int blocks = 1;
+  /// groups x blocks + 1 segment starts (particles; the last N): segment s belongs to block
+  /// s % blocks (groups: the size classes with owner blocks, else 1).
+  Kokkos::View<int*, MemSpace> seg;
+  Kokkos::View<int*, MemSpace> region;  ///< blocks + 1: block o's part of a list starts at region(o)
+  int blocks = 1, groups = 1;
   bool owned = false;
   int last_launch = 0;
 };
 
-/// The owner block of particle i (block starts in `block`, P of them; P is small).
+/// The owner block of particle i: segment starts in `seg`, n = groups x P segments (few).
 template <class IntView>
-KOKKOS_INLINE_FUNCTION int owner_of(const IntView& block, const int P, const int i) {
-  int o = 0;
-  while (o + 1 < P && i >= block(o + 1)) ++o;
-  return o;
+KOKKOS_INLINE_FUNCTION int owner_of(const IntView& seg, const int n, const int P, const int i) {
+  int s = 0;
+  while (s + 1 < n && i >= seg(s + 1)) ++s;
+  return s % P;
 }
 
 /// f(i) for every particle i of block t's part of a touched list.
 template <class IntView, class F>
-KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& block,
+KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& region,
                                                    const int t, F&& f) {
-  const int b = block(t), e = block(t + 1);
+  const int b = region(t), e = region(t + 1);
   for (int q = b; q < b + count(t * kCountStride); ++q) f(list(q));
   for (int q = e - count(t * kCountStride + kForeignCount); q < e; ++q) f(list(q));
 }
@@ -468,12 +473,12 @@ struct PairList {
   int bucket_end[kBuckets] = {};              ///< host: pairs [0, bucket_end[b]) have build gap < (b + 1) width
   double width = 0;                           ///< bucket width (length)
   int total = 0;                              ///< pairs
-  /// Owner blocks (set before a build; host backends): with blocks = P > 0 and their first chunks
-  /// block_chunks (P + 1, the last the chunk count) a build also fills split(k (P + 1) + t), the
-  /// first pair of bucket k whose first particle is in block t or later (t = P: the bucket's
-  /// end). 0: not kept.
+  /// Owner blocks (set before a build; host backends): with blocks = P > 0 and the first chunks
+  /// of their n segments, seg_chunks (n + 1, the last the chunk count; TouchedLists::seg), a build
+  /// also fills split(k (n + 1) + s), the first pair of bucket k whose first particle is in
+  /// segment s or later (s = n: the bucket's end). 0: not kept.
   int blocks = 0;
-  std::vector<int> block_chunks;
+  std::vector<int> seg_chunks;
   Kokkos::View<int*, MemSpace> split;
 
   /// The number of leading pairs that contain every pair whose build gap is below `reach`
@@ -699,11 +704,11 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
   for (int k = 0; k < K; ++k) pl.bucket_end[k] = pl.ends_host(k);
   if constexpr (host) {
     if (pl.blocks > 0) {  // the host reads the offsets directly (counts is host memory)
-      const int P = pl.blocks;
-      if (pl.split.extent(0) != static_cast<std::size_t>(K * (P + 1)))
-        pl.split = Kokkos::View<int*, MemSpace>("granmix::soft::pair_block_split", K * (P + 1));
+      const int n = static_cast<int>(pl.seg_chunks.size()) - 1;
+      if (pl.split.extent(0) != static_cast<std::size_t>(K * (n + 1)))
+        pl.split = Kokkos::View<int*, MemSpace>("granmix::soft::pair_block_split", K * (n + 1));
       for (int k = 0; k < K; ++k)
-        for (int t = 0; t <= P; ++t) pl.split.data()[k * (P + 1) + t] = counts.data()[k * C + pl.block_chunks[t]];
+        for (int s = 0; s <= n; ++s) pl.split.data()[k * (n + 1) + s] = counts.data()[k * C + pl.seg_chunks[s]];
     }
   }
 }

@@ -259,9 +259,10 @@ class SoftEngine final : public SoftEngineBase {
   /// Owner blocks of the step passes (kernels/neighbor.hpp, block_start): the host backend's
   /// threads, 1 on devices or with kernels::StepPath::kFlat.
   int owner_blocks() const { return touched_.blocks; }
-  /// The owner blocks' first chunks of kernels::kPairRows particles (owner_blocks() + 1 values,
-  /// the last the chunk count); they follow the threads' measured speeds from build to build.
-  const std::vector<int>& owner_block_chunks() const { return list_.block_chunks; }
+  /// The owner blocks' sizes in chunks of kernels::kPairRows particles, cumulative
+  /// (owner_blocks() + 1 values, the last the chunk count; each block takes that share of every
+  /// size class); they follow the threads' measured speeds from build to build.
+  const std::vector<int>& owner_block_chunks() const { return block_totals_; }
   /// Owner blocks to take at the next list build instead of the measured balance (tests; a user
   /// who knows the cost of the blocks). Throws core::InputError unless `chunks` has
   /// owner_blocks() + 1 non-decreasing values from 0 to the chunk count.
@@ -333,7 +334,8 @@ class SoftEngine final : public SoftEngineBase {
       std::vector<double> cut(static_cast<std::size_t>(S_ * S_));
       for (int a = 0; a < S_; ++a)
         for (int b = 0; b < S_; ++b) cut[a * S_ + b] = hc(a, b);
-      kernels::set_size_classes(bins_, kernels::size_classes(cut.data(), S_));
+      class_of_ = kernels::size_classes(cut.data(), S_);
+      kernels::set_size_classes(bins_, class_of_);
     }
     Kokkos::deep_copy(pairs_.sigma, hs);
     Kokkos::deep_copy(pairs_.k, hk);
@@ -394,17 +396,35 @@ class SoftEngine final : public SoftEngineBase {
     touched_.flag = Kokkos::View<int*, Mem>("granmix::soft::touched_flag", N_);
     touched_.last = Kokkos::View<int*, Mem>("granmix::soft::touched_last", N_);
     touched_.next = Kokkos::View<int*, Mem>("granmix::soft::touched_next", N_);
-    // Owner blocks (kernels/neighbor.hpp, block_start) on host backends: one per thread.
+    // Owner blocks (kernels/neighbor.hpp) on host backends: one per thread, each one slab of every
+    // size class. The bin order is class by class: class g's particles start at the count of the
+    // classes before it (rounded to whole chunks for the segments).
     constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible;
     touched_.owned = host && path_ == kernels::StepPath::kAuto;
     touched_.blocks = touched_.owned ? std::max(1, static_cast<int>(exec_.concurrency())) : 1;
-    const int P = touched_.blocks;
+    const int P = touched_.blocks, C = (N_ + kernels::kPairRows - 1) / kernels::kPairRows;
+    int G = 1;
+    for (int c : class_of_) G = std::max(G, c + 1);
+    if (!touched_.owned) G = 1;
+    touched_.groups = G;
+    class_chunks_.assign(G + 1, C);
+    {
+      double start = 0;
+      for (int g = 0; g < G; ++g) {
+        class_chunks_[g] = static_cast<int>(std::lround(start / kernels::kPairRows));
+        for (int a = 0; a < S_ && G > 1; ++a)
+          if (class_of_[a] == g) start += counts_[a];
+      }
+      class_chunks_[0] = 0;
+      class_chunks_[G] = C;
+    }
     touched_.last_count = Kokkos::View<int*, Mem>("granmix::soft::touched_last_count", P * kernels::kCountStride);
     touched_.next_count = Kokkos::View<int*, Mem>("granmix::soft::touched_next_count", P * kernels::kCountStride);
-    touched_.block = Kokkos::View<int*, Mem>("granmix::soft::touched_block", P + 1);
+    touched_.seg = Kokkos::View<int*, Mem>("granmix::soft::owner_segments", G * P + 1);
+    touched_.region = Kokkos::View<int*, Mem>("granmix::soft::owner_regions", P + 1);
     list_.blocks = touched_.owned ? P : 0;
-    list_.block_chunks.assign(P + 1, 0);
-    for (int t = 0; t <= P; ++t) list_.block_chunks[t] = kernels::block_chunk(t, N_, P);
+    block_totals_.assign(P + 1, 0);
+    for (int t = 0; t <= P; ++t) block_totals_[t] = kernels::block_chunk(t, N_, P);
     set_blocks();
     if (touched_.owned && P > 1) {
       touched_.shared = Kokkos::View<int*, Mem>("granmix::soft::touched_shared", N_);
@@ -436,13 +456,29 @@ class SoftEngine final : public SoftEngineBase {
     return s.str();
   }
 
-  /// Owner blocks' particle starts from list_.block_chunks (one block on devices).
+  /// Owner blocks' segments and list parts from block_totals_ (one block on devices): block t
+  /// gets the same share of every class's chunks, [totals(t), totals(t + 1)) / C of them.
   void set_blocks() {
-    auto h = Kokkos::create_mirror_view(touched_.block);
-    const int P = touched_.blocks;
-    for (int t = 0; t <= P; ++t)
-      h(t) = touched_.owned ? std::min(N_, list_.block_chunks[t] * kernels::kPairRows) : (t == 0 ? 0 : N_);
-    Kokkos::deep_copy(touched_.block, h);
+    const int P = touched_.blocks, G = touched_.groups, C = block_totals_[P];
+    list_.seg_chunks.assign(G * P + 1, C);
+    for (int g = 0; g < G; ++g) {
+      const int c0 = class_chunks_[g], c1 = class_chunks_[g + 1];
+      for (int t = 0; t < P; ++t)
+        list_.seg_chunks[g * P + t] =
+            c0 + static_cast<int>(std::lround(static_cast<double>(block_totals_[t]) / C * (c1 - c0)));
+    }
+    auto hs = Kokkos::create_mirror_view(touched_.seg);
+    auto hr = Kokkos::create_mirror_view(touched_.region);
+    for (int q = 0; q <= G * P; ++q)
+      hs(q) = touched_.owned ? std::min(N_, list_.seg_chunks[q] * kernels::kPairRows) : (q == 0 ? 0 : N_);
+    hr(0) = 0;
+    for (int t = 0; t < P; ++t) {
+      int n = 0;
+      for (int g = 0; g < G; ++g) n += hs(g * P + t + 1) - hs(g * P + t);
+      hr(t + 1) = hr(t) + n;
+    }
+    Kokkos::deep_copy(touched_.seg, hs);
+    Kokkos::deep_copy(touched_.region, hr);
   }
 
   /// Owner blocks resized to the threads' measured speed since the last build (balance_blocks);
@@ -451,19 +487,24 @@ class SoftEngine final : public SoftEngineBase {
   void balance() {
     const int P = touched_.blocks;
     if (!pending_chunks_.empty()) {
-      list_.block_chunks.swap(pending_chunks_);
+      block_totals_.swap(pending_chunks_);
       pending_chunks_.clear();
       set_blocks();
       return;
     }
     if (touched_.seconds.extent(0) == 0) return;
     exec_.fence();
+    const int G = touched_.groups;
     std::vector<double> sec(P);
+    std::vector<int> bounds(P + 1, 0);  // the blocks' chunk counts as they are (rounded per class)
     for (int t = 0; t < P; ++t) {
       sec[t] = touched_.seconds.data()[t * kernels::kSecondsStride];
       touched_.seconds.data()[t * kernels::kSecondsStride] = 0.0;
+      int n = 0;
+      for (int g = 0; g < G; ++g) n += list_.seg_chunks[g * P + t + 1] - list_.seg_chunks[g * P + t];
+      bounds[t + 1] = bounds[t] + n;
     }
-    list_.block_chunks = kernels::balance_blocks(list_.block_chunks, sec);
+    block_totals_ = kernels::balance_blocks(bounds, sec);
     set_blocks();
   }
 
@@ -528,8 +569,9 @@ class SoftEngine final : public SoftEngineBase {
     const auto post = Kokkos::subview(step_sums_, std::make_pair(block, 2 * block));
     if (touched_.owned) {  // both passes in one, each thread on its own block
       kernels::owned_drift_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
-                                SoftState::kScale, touched_.last, touched_.last_count, touched_.block,
-                                touched_.seconds, touched_.blocks, dt_, L_, v_offset_, S_, scaled_, post);
+                                SoftState::kScale, touched_.last, touched_.last_count, touched_.seg, touched_.region,
+                                touched_.seconds, touched_.blocks, touched_.groups, dt_, L_, v_offset_, S_, scaled_,
+                                post);
     } else {
       kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
       kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
@@ -723,6 +765,9 @@ class SoftEngine final : public SoftEngineBase {
   kernels::PairList<Mem> list_;
   kernels::StepPath path_ = kernels::StepPath::kAuto;
   std::vector<int> pending_chunks_;  ///< set_owner_block_chunks, taken at the next build
+  std::vector<int> block_totals_;    ///< owner_block_chunks()
+  std::vector<int> class_of_;        ///< size class of each species (kernels::size_classes)
+  std::vector<int> class_chunks_;    ///< owner blocks: the first chunk of each size class (+ the count)
   kernels::TouchedLists<Mem> touched_;
   Vec step_sums_;  ///< the kept velocity-sum block, touched_kick's block, the scale slot
   typename Vec::HostMirror step_sums_host_;
