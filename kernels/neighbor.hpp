@@ -351,14 +351,10 @@ constexpr int kPairRows = 64;
 /// t of P, the same thread each time (a static schedule), so the data a thread writes stays in
 /// its core's cache: passing a particle's lines between cores costs more than the pass itself
 /// (this machine, 32 768 particles: a drift after the other thread read the positions takes 3.5x
-/// as long). block_chunk/block_start: the even split of one class's chunks.
+/// as long). block_chunk: the first chunk of block t of P in an even split of N particles.
 KOKKOS_INLINE_FUNCTION int block_chunk(const int t, const int N, const int P) {
   const long C = (N + kPairRows - 1) / kPairRows;
   return static_cast<int>(C * t / P);
-}
-KOKKOS_INLINE_FUNCTION int block_start(const int t, const int N, const int P) {
-  const int i = block_chunk(t, N, P) * kPairRows;
-  return i < N ? i : N;
 }
 
 /// Owner blocks that follow the threads' speeds (measured: a vCPU of this machine runs at times

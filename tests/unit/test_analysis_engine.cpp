@@ -84,15 +84,28 @@ ga::ModeSeries record(const Case& c, std::uint64_t seed, double every, double* z
   return s;
 }
 
-void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict expect) {
+/// The detector's verdict on `replicates` runs (seeds 7, 8, ...) must be `expect` for a strict
+/// majority of them. One run is one trajectory of a chaotic system: on a threaded backend the order
+/// of a particle's simultaneous contact terms (atomics) changes its last bits from run to run, and
+/// any change of the engine's arithmetic does too, so a marginal seed may go either way (measured:
+/// seed 7 at 1.5 L_vortex on OpenMP judged a steady plateau of dominance 3.2 in one run of CI,
+/// unstable in the next eight). Several seeds make the test a statement about the box size, which
+/// is what it checks.
+void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict expect, int replicates = 1) {
   const Case c = make_case(engine, L_over_Lv, cpp);
-  const auto s = record(c, 7, 1.0);
-  if (s.N == 0) GTEST_SKIP() << "engine \"" << engine << "\" not available in this build";
-  const auto r = ga::detect_vortex(s, ga::DetectorSettings::from_scene(c.scene));
-  std::printf("[%s L = %.2f L_vortex, N = %lld, %g cpp] %s; onset %s\n", engine.c_str(), L_over_Lv,
-              static_cast<long long>(c.box.N), cpp, r.reason.c_str(),
-              r.vortex_onset_cpp ? std::to_string(*r.vortex_onset_cpp).c_str() : "none");
-  EXPECT_EQ(r.verdict, expect) << r.reason;
+  int agree = 0;
+  std::string reasons;
+  for (int k = 0; k < replicates; ++k) {
+    const auto s = record(c, 7 + static_cast<std::uint64_t>(k), 1.0);
+    if (s.N == 0) GTEST_SKIP() << "engine \"" << engine << "\" not available in this build";
+    const auto r = ga::detect_vortex(s, ga::DetectorSettings::from_scene(c.scene));
+    std::printf("[%s L = %.2f L_vortex, N = %lld, %g cpp, seed %d] %s; onset %s\n", engine.c_str(), L_over_Lv,
+                static_cast<long long>(c.box.N), cpp, 7 + k, r.reason.c_str(),
+                r.vortex_onset_cpp ? std::to_string(*r.vortex_onset_cpp).c_str() : "none");
+    agree += r.verdict == expect ? 1 : 0;
+    reasons += "seed " + std::to_string(7 + k) + ": " + r.reason + "\n";
+  }
+  EXPECT_GT(2 * agree, replicates) << reasons;
 }
 }  // namespace
 
@@ -104,7 +117,8 @@ TEST(AnalysisEngine, Event_StableAt0p6Lvortex) {
   judged("event", 0.6, 300, ga::Verdict::stable);
 }
 TEST(AnalysisEngine, Soft_UnstableAboveLvortex) {
-  judged("soft", 1.5, 200, ga::Verdict::unstable);
+  // Three seeds (the event engine's single run is deterministic: same arithmetic every run).
+  judged("soft", 1.5, 200, ga::Verdict::unstable, 3);
 }
 TEST(AnalysisEngine, Soft_StableAt0p6Lvortex) {
   judged("soft", 0.6, 300, ga::Verdict::stable);

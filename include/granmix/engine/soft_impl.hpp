@@ -20,7 +20,7 @@
 /// small copy per step (the kept |v|^2 bound, the touched particles' largest |v|^2, the factor s)
 /// and, on host backends, the touched count; the state View at checks and samples.
 ///
-/// Owner blocks (host backends, kernels/neighbor.hpp: block_start, TouchedLists): thread t owns
+/// Owner blocks (host backends, kernels/neighbor.hpp: kPairRows, TouchedLists): thread t owns
 /// a block of the particles in every pass (drift and kick fused, the pair pass over the pairs whose
 /// first particle is its, its touched list, its accelerations), so its particles' cache lines stay
 /// in its core; each rebuild moves the blocks toward the threads' measured speeds (balance()). On
@@ -256,7 +256,7 @@ class SoftEngine final : public SoftEngineBase {
   double elastic_energy() const { return host_state()[SoftState::kEnergyElastic]; }
   double stiffness() const { return k_; }
   const kernels::PairList<Mem>& pair_list() const { return list_; }
-  /// Owner blocks of the step passes (kernels/neighbor.hpp, block_start): the host backend's
+  /// Owner blocks of the step passes (kernels/neighbor.hpp, kPairRows): the host backend's
   /// threads, 1 on devices or with kernels::StepPath::kFlat.
   int owner_blocks() const { return touched_.blocks; }
   /// The owner blocks' sizes in chunks of kernels::kPairRows particles, cumulative
