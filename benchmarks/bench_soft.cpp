@@ -129,7 +129,7 @@ int main(int argc, char** argv) {
   
     };
 #if defined(KOKKOS_ENABLE_SERIAL)
-    if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial())) {
+    if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N))) {
       run(Kokkos::Serial());
     } else {
       run(Kokkos::DefaultExecutionSpace());

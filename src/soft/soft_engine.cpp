@@ -1,4 +1,4 @@
-// The soft-sphere engine on Kokkos's default execution space (Serial for one host thread).
+// The soft-sphere engine on Kokkos's default execution space (Serial for one host thread or a small box).
 #include "granmix/engine/soft_impl.hpp"
 
 namespace granmix::engine {
@@ -7,7 +7,7 @@ std::unique_ptr<Engine> make_soft_engine(const core::Scene& scene, const core::B
   if (!Kokkos::is_initialized())
     throw core::RunError("soft engine: Kokkos is not initialised (the program must hold a kernels::Runtime)");
 #if defined(KOKKOS_ENABLE_SERIAL)
-  if (soft_engine_runs_serial()) return std::make_unique<SoftEngine<Kokkos::Serial>>(scene, box, seed);
+  if (soft_engine_runs_serial(static_cast<long>(box.N))) return std::make_unique<SoftEngine<Kokkos::Serial>>(scene, box, seed);
 #endif
   return std::make_unique<SoftEngine<Kokkos::DefaultExecutionSpace>>(scene, box, seed);
 }

@@ -65,17 +65,25 @@ class SoftEngineBase : public Engine {
 };
 
 /// Whether make_soft_engine runs the engine on Kokkos::Serial: when the default execution space
-/// is a host space with one thread. A one-thread OpenMP parallel region still costs libgomp's team
+/// is a host space with one thread, or the box is small for its threads (`particles`; -1: not
+/// known). A one-thread OpenMP parallel region still costs libgomp's team
 /// start and a futex wake per kernel (strace: ~4 futex calls per step), and Serial adds with plain
 /// instructions instead of atomics. Serial against one OpenMP thread, pinned, alternately
 /// (bench_soft --space serial/default): N = 782 1.8-1.9x, 16 000 1.16-1.18x, 32 768 1.11-1.15x,
-/// 262 144 1.10-1.13x.
-inline bool soft_engine_runs_serial() {
+/// 262 144 1.10-1.13x. Also for fewer than kSerialParticlesPerThread particles per host thread:
+/// a step of a small box is a few microseconds, and each of its three fork/joins costs ~3 us.
+/// 2 threads against one Serial thread (bench_soft, 2-3 alternating rounds, 2026-12-17): N = 782
+/// 0.43x, 1300 0.60x, 2048 0.89x, 4096 1.30x, 32 768 1.56-1.74x; so below 1536 per thread
+/// (3072 for 2 threads) one thread is faster.
+constexpr long kSerialParticlesPerThread = 1536;
+inline bool soft_engine_runs_serial(long particles = -1) {
 #if defined(KOKKOS_ENABLE_SERIAL)
   using DefaultMem = Kokkos::DefaultExecutionSpace::memory_space;
+  const long threads = Kokkos::DefaultExecutionSpace().concurrency();
   return Kokkos::SpaceAccessibility<Kokkos::HostSpace, DefaultMem>::accessible &&
-         Kokkos::DefaultExecutionSpace().concurrency() == 1;
+         (threads == 1 || (particles >= 0 && particles < kSerialParticlesPerThread * threads));
 #else
+  (void)particles;
   return false;
 #endif
 }
