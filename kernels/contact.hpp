@@ -80,7 +80,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int c, double* sums) const {
     double energy_sum = 0, virial_sum = 0, worst = 0;
     if (blocks > 1) {
-      const double start = host_clock();
+      const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
       for (int k = 0; k < buckets; ++k)
         for (int g = c; g < segments; g += blocks)
           span(split(k * (segments + 1) + g), split(k * (segments + 1) + g + 1), c, sums, energy_sum, virial_sum,
@@ -146,7 +146,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     if (alone(q, t)) {
       if (flag(q) != 0) return;
       flag(q) = 1;
-      const int o = t >= 0 ? t : owner_of(seg, segments, owners, q);  // Serial without blocks: block 0
+      const int o = t >= 0 ? t : 0;  // without blocks (Serial): the one list
       touched(region(o) + touched_count(o * kCountStride)++) = q;
     } else if (Kokkos::atomic_exchange(&flag(q), 1) == 0) {
       if (t < 0) {  // no blocks (one): the own count, atomic
@@ -506,20 +506,6 @@ void share_marks(const ExecSpace& exec, const PairList<MemSpace>& list, const To
       });
 }
 
-/// Touched lists up to this many particles are passed on `small` (contact_forces_step), larger
-/// ones on the engine's space.
-constexpr int kSmallTouched = 16384;
-
-/// The space for a pass over `count` touched particles: `small` (on a threaded host backend, one
-/// thread: a fork/join costs more than such a pass) up to kSmallTouched, else `exec`.
-template <class ExecSpace, class SmallSpace, class F>
-void on_touched(const ExecSpace& exec, const SmallSpace& small, int count, F&& f) {
-  if (count <= kSmallTouched)
-    f(small);
-  else
-    f(exec);
-}
-
 /// a* = 0 at the particles list(t), t < count() (`launch` >= count() work items).
 template <class Space, class MemSpace, class PosView>
 void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, const Kokkos::View<int*, MemSpace>& count,
@@ -539,11 +525,9 @@ void zero_touched(const Space& space, const Kokkos::View<int*, MemSpace>& list, 
 /// everywhere with `zero_all`, after a rebuild permuted them), and only the tl.next particles get
 /// new accelerations, f reset, and the kinetic-sum changes of their completion (the kinetic sums
 /// of v itself are kept by the engine's step sums; finalize_step adds them). Returns the number of
-/// work items that cover tl.next (its count where the host can read it, else a bound). The pair
-/// pass runs on `exec`, the touched passes on `small` when the lists are short (on_touched).
-template <class ExecSpace, class SmallSpace, class PosView, class SpeciesView, class MassView, class MemSpace,
-          class SumView>
-int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const PosView& x, const PosView& y, const PosView& z,
+/// work items that cover tl.next (its count where the host can read it, else a bound).
+template <class ExecSpace, class PosView, class SpeciesView, class MassView, class MemSpace, class SumView>
+int contact_forces_step(const ExecSpace& exec, const PosView& x, const PosView& y, const PosView& z,
                         const PosView& vx, const PosView& vy, const PosView& vz, const PosView& ax,
                         const PosView& ay, const PosView& az, const PosView& fx, const PosView& fy,
                         const PosView& fz, const SpeciesView& species, const MassView& mass,
@@ -591,8 +575,7 @@ int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const Po
     Kokkos::deep_copy(exec, ay, 0.0);
     Kokkos::deep_copy(exec, az, 0.0);
   } else {
-    on_touched(exec, small, tl.last_launch,
-               [&](const auto& space) { zero_touched(space, tl.last, tl.last_count, tl.last_launch, ax, ay, az); });
+    zero_touched(exec, tl.last, tl.last_count, tl.last_launch, ax, ay, az);
   }
   int launch;
   if (Kokkos::SpaceAccessibility<Kokkos::HostSpace, MemSpace>::accessible) {
@@ -620,11 +603,8 @@ int contact_forces_step(const ExecSpace& exec, const SmallSpace& small, const Po
   a.kin_half = kin_half;
   a.S = S;
   const auto kinetic = Kokkos::subview(sums, std::make_pair(ko, count));
-  on_touched(exec, small, launch, [&](const auto& space) {
-    using Space = std::decay_t<decltype(space)>;
-    Kokkos::parallel_reduce("granmix::soft::touched_accelerations", Kokkos::RangePolicy<Space>(space, 0, launch), a,
-                            kinetic);
-  });
+  Kokkos::parallel_reduce("granmix::soft::touched_accelerations", Kokkos::RangePolicy<ExecSpace>(exec, 0, launch), a,
+                          kinetic);
   return launch;
 }
 

@@ -439,6 +439,15 @@ KOKKOS_INLINE_FUNCTION int owner_of(const IntView& seg, const int n, const int P
   return s % P;
 }
 
+/// The sum over block t's segments g P + t (G classes) of seg(g P + t + 1) - seg(g P + t): its
+/// size in the units of `seg` (chunks or particles).
+template <class Seg>
+inline int block_size(const Seg& seg, const int P, const int G, const int t) {
+  int n = 0;
+  for (int g = 0; g < G; ++g) n += seg[g * P + t + 1] - seg[g * P + t];
+  return n;
+}
+
 /// f(i) for every particle i of block t's part of a touched list.
 template <class IntView, class F>
 KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& region,

@@ -56,6 +56,22 @@ Vec to_device(const std::vector<double>& v, const char* label) {
 }
 
 double mi(double d, double L) { return d - L * std::floor(d / L + 0.5); }
+
+// The trajectory tests' state: binary, m1/m2 = 4, sigma1/sigma2 = 3, phi = 0.2, alpha = 0.8, 600
+// particles, seed 3.
+struct TrajectoryCase {
+  granmix::core::Scene sc;
+  granmix::core::BoxCount box;
+  granmix::core::Snapshot init;
+};
+TrajectoryCase trajectory_case() {
+  TrajectoryCase c;
+  c.sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
+  c.sc.engine.kind = "soft";
+  c.box = granmix::core::box_for_count(c.sc.mixture, 600);
+  c.init = granmix::core::make_initial_state(c.sc.mixture, c.box, 3);
+  return c;
+}
 }  // namespace
 
 TEST(SoftKernels, NeighborListEqualsBruteForce) {
@@ -524,11 +540,7 @@ TEST(SoftKernels, NearPairForcesEqualWholeList) {
 
 #if defined(KOKKOS_ENABLE_SERIAL) && !defined(GRANMIX_TEST_BACKEND_SERIAL)
 TEST(SoftKernels, TrajectoryEqualsSerial) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
-  const auto box = granmix::core::box_for_count(sc.mixture, 600);
-  const auto init = granmix::core::make_initial_state(sc.mixture, box, 3);
+  const auto [sc, box, init] = trajectory_case();
   granmix::engine::SoftEngine<TestExecSpace> a(sc, box, init);
   granmix::engine::SoftEngine<Kokkos::Serial> b(sc, box, init);
   a.step_n(1000);
@@ -556,11 +568,7 @@ TEST(SoftKernels, TrajectoryEqualsSerial) {
 // mistake would lose: skipping them fails this test, checked), and the blocks start uneven and
 // move at later builds.
 TEST(SoftKernels, OwnerBlocksEqualDevicePasses) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 3.0, 0.2, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
-  const auto box = granmix::core::box_for_count(sc.mixture, 600);
-  const auto init = granmix::core::make_initial_state(sc.mixture, box, 3);
+  const auto [sc, box, init] = trajectory_case();
   granmix::engine::SoftEngine<TestExecSpace> a(sc, box, init);
   granmix::engine::SoftEngine<TestExecSpace> b(sc, box, init, TestExecSpace(), granmix::kernels::StepPath::kFlat);
   constexpr bool host = Kokkos::SpaceAccessibility<Kokkos::HostSpace, TestMemSpace>::accessible;

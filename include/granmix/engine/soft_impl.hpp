@@ -92,9 +92,8 @@ template <class ExecSpace>
 class SoftEngine final : public SoftEngineBase {
  public:
   using Mem = typename ExecSpace::memory_space;
-  /// The space of the short passes (finalize; the touched lists without owner blocks): Serial on
-  /// a threaded host backend, where a fork/join of all threads costs more than such a pass; else
-  /// ExecSpace.
+  /// The space of the one-thread kernels (finalize, the count reset): Serial on a threaded host
+  /// backend, where a fork/join of all threads costs more than such a kernel; else ExecSpace.
 #if defined(KOKKOS_ENABLE_SERIAL)
   using Small = std::conditional_t<Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible, Kokkos::Serial,
                                    ExecSpace>;
@@ -412,19 +411,15 @@ class SoftEngine final : public SoftEngineBase {
     touched_.blocks = touched_.owned ? std::max(1, static_cast<int>(exec_.concurrency())) : 1;
     const int P = touched_.blocks, C = (N_ + kernels::kPairRows - 1) / kernels::kPairRows;
     int G = 1;
-    for (int c : class_of_) G = std::max(G, c + 1);
-    if (!touched_.owned) G = 1;
+    if (touched_.owned)
+      for (int c : class_of_) G = std::max(G, c + 1);
     touched_.groups = G;
     class_chunks_.assign(G + 1, C);
-    {
-      double start = 0;
-      for (int g = 0; g < G; ++g) {
-        class_chunks_[g] = static_cast<int>(std::lround(start / kernels::kPairRows));
-        for (int a = 0; a < S_ && G > 1; ++a)
-          if (class_of_[a] == g) start += counts_[a];
-      }
-      class_chunks_[0] = 0;
-      class_chunks_[G] = C;
+    double start = 0;  // particles of the classes before g
+    for (int g = 0; g < G; ++g) {
+      class_chunks_[g] = static_cast<int>(std::lround(start / kernels::kPairRows));
+      for (int a = 0; a < S_; ++a)
+        if (class_of_[a] == g) start += counts_[a];
     }
     touched_.last_count = Kokkos::View<int*, Mem>("granmix::soft::touched_last_count", P * kernels::kCountStride);
     touched_.next_count = Kokkos::View<int*, Mem>("granmix::soft::touched_next_count", P * kernels::kCountStride);
@@ -477,14 +472,9 @@ class SoftEngine final : public SoftEngineBase {
     }
     auto hs = Kokkos::create_mirror_view(touched_.seg);
     auto hr = Kokkos::create_mirror_view(touched_.region);
-    for (int q = 0; q <= G * P; ++q)
-      hs(q) = touched_.owned ? std::min(N_, list_.seg_chunks[q] * kernels::kPairRows) : (q == 0 ? 0 : N_);
+    for (int q = 0; q <= G * P; ++q) hs(q) = std::min(N_, list_.seg_chunks[q] * kernels::kPairRows);
     hr(0) = 0;
-    for (int t = 0; t < P; ++t) {
-      int n = 0;
-      for (int g = 0; g < G; ++g) n += hs(g * P + t + 1) - hs(g * P + t);
-      hr(t + 1) = hr(t) + n;
-    }
+    for (int t = 0; t < P; ++t) hr(t + 1) = hr(t) + kernels::block_size(hs.data(), P, G, t);
     Kokkos::deep_copy(touched_.seg, hs);
     Kokkos::deep_copy(touched_.region, hr);
   }
@@ -508,9 +498,7 @@ class SoftEngine final : public SoftEngineBase {
     for (int t = 0; t < P; ++t) {
       sec[t] = touched_.seconds.data()[t * kernels::kSecondsStride];
       touched_.seconds.data()[t * kernels::kSecondsStride] = 0.0;
-      int n = 0;
-      for (int g = 0; g < G; ++g) n += list_.seg_chunks[g * P + t + 1] - list_.seg_chunks[g * P + t];
-      bounds[t + 1] = bounds[t] + n;
+      bounds[t + 1] = bounds[t] + kernels::block_size(list_.seg_chunks, P, G, t);
     }
     block_totals_ = kernels::balance_blocks(bounds, sec);
     set_blocks();
@@ -582,11 +570,8 @@ class SoftEngine final : public SoftEngineBase {
                                 post);
     } else {
       kernels::drift(exec_, x_, y_, z_, vx_, vy_, vz_, state_, SoftState::kScale, dt_, L_, scaled_);
-      kernels::on_touched(exec_, small_, touched_.last_launch, [&](const auto& space) {
-        kernels::touched_kick(space, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_,
-                              SoftState::kScale, touched_.last, touched_.last_count, touched_.last_launch, dt_, L_,
-                              v_offset_, S_, post);
-      });
+      kernels::touched_kick(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, species_, mass_, state_, SoftState::kScale,
+                            touched_.last, touched_.last_count, touched_.last_launch, dt_, L_, v_offset_, S_, post);
     }
     Kokkos::deep_copy(step_sums_host_, step_sums_);  // the host mirror is made once, at setup
     // The largest |v|^2 is bounded by the kept bound times this step's s^2 and the touched
@@ -612,7 +597,7 @@ class SoftEngine final : public SoftEngineBase {
     // ones; b* accumulate the pair forces (zero before and after). Only the pairs whose gap at
     // the last build was below 2 travel_ + h can be near contact (kernels/contact.hpp). After a
     // rebuild the last touched list is stale (the particles were permuted): a* are zeroed whole.
-    const int launch = kernels::contact_forces_step(exec_, small_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
+    const int launch = kernels::contact_forces_step(exec_, x_, y_, z_, vx_, vy_, vz_, ax_, ay_, az_, bx_, by_, bz_,
                                                     species_, mass_, pairs_, list_, max_overlap_, L_, dt_, S_, sums_,
                                                     0.5 * dt_, std::sqrt(u2), travel_, touched_, rebuilt);
     finalize(dt_, rebuilt ? kernels::kStepFresh : kernels::kStepIncremental);
