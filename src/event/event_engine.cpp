@@ -13,6 +13,7 @@
 #include "granmix/core/error.hpp"
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
+#include "granmix/engine/event_queue.hpp"
 #include "granmix/physics/hard_sphere.hpp"
 #include "granmix/theory/enskog.hpp"
 
@@ -39,14 +40,6 @@ struct alignas(64) Particle {
   std::uint8_t sp;
   std::int8_t img[3];  ///< periodic image of the unwrapped position (|img| < 100: wrapped before)
 };
-
-/// Queue entry: 12 bytes (packed: 4 bytes per particle less than the padded 16; x86 and ARM64
-/// load unaligned doubles at full speed outside cache-line splits).
-struct __attribute__((packed)) HeapEntry {
-  double t;
-  std::int32_t id;
-};
-static_assert(sizeof(HeapEntry) == 12, "packed queue entry");
 
 /// Enskog collisions per particle per unit time at T_i = 1 (all species), and chi at contact.
 double enskog_cpp_rate_T1(const core::Mixture& m, double n_total, double phi) {
@@ -160,14 +153,9 @@ class EventEngine::Impl {
     const double g = min_gap_over_sigma();
     if (g < -1e-9)
       throw core::InputError("event engine: the initial state overlaps (smallest gap " + num(g) + " sigma_ij)");
-    heap_.resize(N_);
-    hpos_.resize(N_);
-    for (std::int32_t i = 0; i < N_; ++i) {
-      predict_collision(i);
-      heap_[i] = HeapEntry{event_key(i), i};
-      hpos_[i] = i;
-    }
-    heapify();
+    queue_.assign(N_);
+    for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
+    requeue_all();
   }
 
   // ---- configuration -----------------------------------------------------------------------
@@ -629,43 +617,11 @@ class EventEngine::Impl {
     return t;
   }
 
-  // ---- heap --------------------------------------------------------------------------------
-  void heap_swap_place(std::size_t k, const HeapEntry& e) {
-    heap_[k] = e;
-    hpos_[e.id] = static_cast<std::int32_t>(k);
-  }
-  void sift_up(std::size_t k) {
-    const HeapEntry e = heap_[k];
-    while (k > 0) {
-      const std::size_t p = (k - 1) / 2;
-      if (!(e.t < heap_[p].t)) break;
-      heap_swap_place(k, heap_[p]);
-      k = p;
-    }
-    heap_swap_place(k, e);
-  }
-  void sift_down(std::size_t k) {
-    const HeapEntry e = heap_[k];
-    const std::size_t n = heap_.size();
-    for (;;) {
-      std::size_t c = 2 * k + 1;
-      if (c >= n) break;
-      if (c + 1 < n && heap_[c + 1].t < heap_[c].t) ++c;
-      if (!(heap_[c].t < e.t)) break;
-      heap_swap_place(k, heap_[c]);
-      k = c;
-    }
-    heap_swap_place(k, e);
-  }
-  void heap_update(std::int32_t i, double t) {
-    const std::size_t k = static_cast<std::size_t>(hpos_[i]);
-    const double old = heap_[k].t;
-    heap_[k].t = t;
-    if (t < old) sift_up(k);
-    else sift_down(k);
-  }
-  void heapify() {
-    for (std::size_t k = heap_.size() / 2; k-- > 0;) sift_down(k);
+  // ---- queue -------------------------------------------------------------------------------
+  /// Every particle's event key afresh, and the queue rebuilt from them.
+  void requeue_all() {
+    for (std::int32_t i = 0; i < N_; ++i) queue_.key_ref(i) = event_key(i);
+    queue_.rebuild();
   }
 
   // ---- dynamics ----------------------------------------------------------------------------
@@ -678,26 +634,25 @@ class EventEngine::Impl {
   }
 
   void step() {
-    const HeapEntry top = heap_[0];
-    const std::int32_t i = top.id;
-    now_ = top.t;
+    const std::int32_t i = queue_.top();
+    now_ = queue_.key(i);
     ++events_;
     if (events_ - stall_events_ >= stall_window_) check_stall();
-    if (partner_[i] >= 0 && coll_time_[i] <= top.t) {
+    if (partner_[i] >= 0 && coll_time_[i] <= now_) {
       const std::int32_t j = partner_[i];
       if (partner_count_[i] != p_[j].counter) {  // stale: the partner has collided since
         predict_collision(i);
-        heap_update(i, event_key(i));
+        queue_.update(i, event_key(i));
       } else {
         execute_collision(i, j);
       }
     } else if (reference_) {  // nothing left for i (cannot happen with >= 2 moving particles)
-      heap_update(i, kNever);
+      queue_.update(i, kNever);
     } else {
       cell_crossing(i);
     }
     // the next event's particle: start its (random, usually missing) loads now
-    const std::int32_t k = heap_[0].id;
+    const std::int32_t k = queue_.top();
     __builtin_prefetch(&p_[k]);
     __builtin_prefetch(&partner_[k]);
     __builtin_prefetch(&coll_time_[k]);
@@ -709,7 +664,7 @@ class EventEngine::Impl {
     int dim, dir;
     crossing(i, dim, dir);
     if (dim < 0) {  // at rest: no crossing, no collision predicted
-      heap_update(i, coll_time_[i]);
+      queue_.update(i, coll_time_[i]);
       return;
     }
     list_remove(i);
@@ -729,7 +684,7 @@ class EventEngine::Impl {
     }
     best_of_candidates(i, best, bp);
     if (best < coll_time_[i]) set_collision(i, best, bp);
-    heap_update(i, event_key(i));
+    queue_.update(i, event_key(i));
   }
 
   void execute_collision(std::int32_t i, std::int32_t j) {
@@ -760,15 +715,14 @@ class EventEngine::Impl {
     ++pair_coll_[std::min(a, b) * s_ + std::max(a, b)];
     if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), now_});
     predict_collision(i);
-    heap_update(i, event_key(i));
+    queue_.update(i, event_key(i));
     predict_collision(j);
-    heap_update(j, event_key(j));
+    queue_.update(j, event_key(j));
     update_temperature();
     if (rescale_ && KE_ < kRescaleBelow * KE_target_) rescale_velocities();
     else if (need_wrap_) {  // some particle drifted 100 box lengths: wrap everybody (fast path only)
       synchronise();
-      for (std::size_t k = 0; k < heap_.size(); ++k) heap_[k].t = event_key(heap_[k].id);
-      heapify();
+      requeue_all();
     }
   }
 
@@ -803,23 +757,20 @@ class EventEngine::Impl {
   /// Renumber the particles into the current cell order (fast path only). Particles diffuse away
   /// from the initial spatial sort, and the candidate loops then read memory at random (~30 %
   /// slower per collision at N = 32 000 after 300 cpp); re-sorting every kResortCpp cpp keeps
-  /// neighbours close in memory. Pure relabelling: heap positions, times and counters move with
-  /// the particles, so the event sequence is unchanged. Transient memory: 4 bytes per particle
-  /// plus one bit.
+  /// neighbours close in memory. Pure relabelling: event keys, times and counters move with the
+  /// particles, so the event sequence is unchanged (the queue breaks exact ties by index, which
+  /// a relabelling may reorder). Transient memory: 4 bytes per particle plus one bit (the inverse
+  /// permutation lives in the queue's links, which the rebuild at the end relinks anyway).
   void resort() {
     const std::size_t Nz = static_cast<std::size_t>(N_);
-    // perm: new -> old; inv: old -> new, kept in hpos_ (rebuilt from heap_ at the end), so the
-    // transient memory is 4 bytes per particle plus one bit
-    std::vector<std::int32_t> perm(Nz);
-    std::vector<std::int32_t>& inv = hpos_;
+    std::vector<std::int32_t> perm(Nz);  // new -> old
     std::size_t n = 0;
     for (std::size_t c = 0; c < head_.size(); ++c)
       for (std::int32_t j = head_[c]; j >= 0; j = next_[j + 1]) perm[n++] = j;
     if (n != Nz) throw core::RunError("event engine: cell lists lost a particle (internal error)");
-    for (std::size_t k = 0; k < Nz; ++k) inv[perm[k]] = static_cast<std::int32_t>(k);
+    for (std::size_t k = 0; k < Nz; ++k) queue_.scratch(perm[k]) = static_cast<std::int32_t>(k);  // old -> new
     for (std::size_t k = 0; k < Nz; ++k)
-      if (partner_[k] >= 0) partner_[k] = inv[partner_[k]];
-    for (auto& h : heap_) h.id = inv[h.id];
+      if (partner_[k] >= 0) partner_[k] = queue_.scratch(partner_[k]);
     // in-place permutation new[i] = old[perm[i]] of every per-particle array, following cycles
     std::vector<bool> done(Nz, false);
     auto move = [&](std::size_t dst, std::size_t src) {
@@ -830,6 +781,7 @@ class EventEngine::Impl {
       partner_[dst] = partner_[src];
       partner_count_[dst] = partner_count_[src];
       last_coll_[dst] = last_coll_[src];
+      queue_.key_ref(static_cast<std::int32_t>(dst)) = queue_.key(static_cast<std::int32_t>(src));
     };
     for (std::size_t start = 0; start < Nz; ++start) {
       if (done[start]) continue;
@@ -837,6 +789,7 @@ class EventEngine::Impl {
       const std::int16_t fl[3] = {lc_[3 * start], lc_[3 * start + 1], lc_[3 * start + 2]};
       const std::int32_t fid = id_[start], fpart = partner_[start];
       const double fct = coll_time_[start], flast = last_coll_[start];
+      const double fkey = queue_.key(static_cast<std::int32_t>(start));
       const std::uint32_t fpc = partner_count_[start];
       std::size_t i = start;
       for (;;) {
@@ -846,13 +799,14 @@ class EventEngine::Impl {
           p_[i] = fp;
           for (int d = 0; d < 3; ++d) lc_[3 * i + d] = fl[d];
           id_[i] = fid; partner_[i] = fpart; coll_time_[i] = fct; last_coll_[i] = flast; partner_count_[i] = fpc;
+          queue_.key_ref(static_cast<std::int32_t>(i)) = fkey;
           break;
         }
         move(i, src);
         i = src;
       }
     }
-    for (std::size_t k = 0; k < heap_.size(); ++k) hpos_[heap_[k].id] = static_cast<std::int32_t>(k);
+    queue_.rebuild();
     std::fill(head_.begin(), head_.end(), -1);
     for (std::int32_t k = N_; k-- > 0;) list_insert(k);  // lists in ascending index order
     next_resort_ = ncoll_ + resort_every_;
@@ -915,8 +869,7 @@ class EventEngine::Impl {
       if (std::isfinite(last_coll_[i])) last_coll_[i] = now_ - (now_ - last_coll_[i]) / f;
       predict_collision(i);
     }
-    for (std::size_t k = 0; k < heap_.size(); ++k) heap_[k].t = event_key(heap_[k].id);
-    heapify();
+    requeue_all();
     update_temperature();
   }
 
@@ -1070,7 +1023,7 @@ class EventEngine::Impl {
     auto b = [](const auto& v) { return v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
     return b(p_) + b(lc_) + b(id_) + b(next_) +
            b(head_) + b(coll_time_) + b(partner_) + b(partner_count_) + b(last_coll_) +
-           b(heap_) + b(hpos_);
+           queue_.memory_bytes();
   }
 
   // configuration
@@ -1099,13 +1052,12 @@ class EventEngine::Impl {
   std::vector<std::uint32_t> partner_count_;
   std::vector<double> coll_time_, last_coll_;
   std::vector<std::int32_t> partner_;
-  std::vector<HeapEntry> heap_;
+  CalendarQueue queue_;  // one event key per particle: its collision or cell crossing
   std::vector<std::int32_t> cand_j_;  // candidate buffer of gather() / best_of_candidates()
   std::vector<std::uint8_t> cand_w_;
   std::vector<int> scratch_off_;             // gather()'s cell table for ranges above kTableRange
   std::vector<std::uint8_t> scratch_code_;
   std::size_t ncand_ = 0;
-  std::vector<std::int32_t> hpos_;
   // clocks and energy
   double now_ = 0, KE_ = 0, KE_target_ = 0, sqrtT_ = 0;  // KE_: peculiar (centre-of-mass frame)
   double ln_scale_ = 0, t_unscaled_acc_ = 0, t_at_scale_ = 0, tau_ = 0, t_tau_ = 0;

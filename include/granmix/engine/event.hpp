@@ -16,11 +16,12 @@
 ///   neighbour cells of a cell come from per-boundary-case tables of linear offsets and periodic
 ///   wrap codes (ranges <= 2), so no cell, interior or at a box face, does wrap arithmetic; the
 ///   pair times of the gathered candidates are computed two at a time with SSE2.
-/// - Queue: one entry per particle (an indexed binary heap keyed on that particle's earliest event:
-///   its best predicted collision or its next cell crossing). A predicted collision stores the
-///   partner's event counter; it is stale (and the particle is simply re-predicted) when the
-///   partner has collided since. Memory: 126 bytes per particle (12-byte packed heap entries;
-///   measured peak RSS 145 bytes per particle at N = 32 000, 132 at 256 000).
+/// - Queue: one key per particle (the time of its earliest event: its best predicted collision or
+///   its next cell crossing) in a calendar queue (event_queue.hpp: O(1) updates, the smallest key
+///   by a scan of the current bucket of ~3 keys; ties by particle index). A predicted collision
+///   stores the partner's event counter; it is stale (and the particle is simply re-predicted) when
+///   the partner has collided since. Memory: 128 bytes per particle (measured peak RSS 147 bytes per
+///   particle at N = 32 000).
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
 ///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and
 ///   the all-pairs reference mode produce the same collision sequence.

@@ -1,0 +1,226 @@
+#pragma once
+/// \file event_queue.hpp
+/// The event engine's priority queue: one key (the time of its next event) per particle, the
+/// smallest key first. A calendar queue (R. Brown, Commun. ACM 31, 1220 (1988); for event-driven
+/// MD: G. Paul, J. Comput. Phys. 221, 615 (2007)): keys fall into buckets of width w by time, a
+/// circular array of nb buckets covers the window [cur w, (cur + nb) w) ahead of the current
+/// bucket `cur`, and keys beyond it wait in an overflow list that is redistributed once per
+/// revolution of the window. Every update is O(1) (unlink from one doubly linked bucket list, link
+/// into another); the smallest key is found by a scan of the current bucket, which holds about
+/// kPerBucket keys. The binary heap it replaces sifted through log2 N levels per update, at random
+/// places of a 12 N-byte array.
+///
+/// Exact: top() returns the particle with the smallest key, ties resolved by the smaller particle
+/// index (so the order of events does not depend on the bucket width or on the insertion order).
+/// Memory: 16 bytes per particle plus 4 bytes per bucket (nb: the power of two at or above N/2).
+///
+/// Width: rebuild() sets w from the keys' spread (keys ahead of the smallest are roughly
+/// exponential, so about n w / mean(key - min) keys fall in the front bucket), and every revolution
+/// checks the measured keys per bucket: outside [kPerBucket / 4, 4 kPerBucket] it rebuilds with the
+/// measured rate (a run without rescaling slows down as it cools).
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace granmix::engine {
+
+class CalendarQueue {
+ public:
+  /// Target mean number of keys per bucket (measured: see bench_event in the README).
+  static constexpr double kPerBucket = 3.0;
+
+  /// n particles, every key +infinity; set the keys with key_ref() and call rebuild().
+  void assign(std::int32_t n) {
+    node_.assign(static_cast<std::size_t>(n), Node{std::numeric_limits<double>::infinity(), -1, -1});
+    std::int64_t nb = 1;
+    while (2 * nb < n) nb *= 2;
+    nb_ = nb;
+    mask_ = nb - 1;
+    head_.assign(static_cast<std::size_t>(nb_) + 1, -1);
+    top_ = -1;
+  }
+  std::int32_t size() const { return static_cast<std::int32_t>(node_.size()); }
+  /// The key of particle i (writing it is allowed only before rebuild()).
+  double key(std::int32_t i) const { return node_[i].key; }
+  double& key_ref(std::int32_t i) { return node_[i].key; }
+
+  /// Relink every particle from its key, with the bucket width chosen from the keys' spread.
+  void rebuild() {
+    double kmin = std::numeric_limits<double>::infinity();
+    for (const Node& nd : node_) kmin = std::min(kmin, nd.key);
+    double sum = 0.0;
+    std::size_t n = 0;
+    for (const Node& nd : node_)
+      if (nd.key < kFinite) {
+        sum += nd.key - kmin;
+        ++n;
+      }
+    double w = n > 0 ? kPerBucket * (sum / static_cast<double>(n)) / static_cast<double>(n) : 1.0;
+    relink(w, kmin);
+  }
+
+  /// The particle with the smallest key (ties: the smaller index); -1 for an empty queue.
+  std::int32_t top() {
+    if (top_ >= 0 || node_.empty()) return node_.empty() ? -1 : top_;
+    std::int64_t empty = 0;
+    for (;;) {
+      const std::int32_t h = head_[static_cast<std::size_t>(cur_ & mask_)];
+      if (h >= 0) {
+        std::int32_t best = h;
+        double bk = node_[h].key;
+        for (std::int32_t j = node_[h].next; j >= 0; j = node_[j].next) {
+          const double k = node_[j].key;
+          if (k < bk || (k == bk && j < best)) {
+            best = j;
+            bk = k;
+          }
+        }
+        ++pops_;
+        top_ = best;
+        return best;
+      }
+      if (++empty > nb_) {  // the whole window is empty: every key is in the overflow list
+        if (jump()) return top_;
+        empty = 0;
+        continue;
+      }
+      ++cur_;
+      if (cur_ == redistribute_at_) {
+        if (retune()) empty = 0;
+        else redistribute();
+      }
+    }
+  }
+
+  /// Set particle i's key to t.
+  void update(std::int32_t i, double t) {
+    unlink(i);
+    node_[i].key = t;
+    link(i);
+    if (top_ >= 0) {
+      if (i == top_) top_ = -1;
+      else if (t < node_[top_].key || (t == node_[top_].key && i < top_)) top_ = i;
+    }
+  }
+
+  /// One int32 per particle of the queue's own storage, free for the caller's use between a
+  /// change of the particles' numbering and the rebuild() that must follow it (rebuild() relinks
+  /// every particle from its key, so the links may be overwritten meanwhile). The event engine's
+  /// resort() keeps its inverse permutation here, so a renumbering needs no second 4-byte array.
+  std::int32_t& scratch(std::int32_t i) {
+    top_ = -1;
+    return node_[i].next;
+  }
+
+  double width() const { return w_; }
+  std::int64_t buckets() const { return nb_; }
+  std::size_t memory_bytes() const {
+    return node_.capacity() * sizeof(Node) + head_.capacity() * sizeof(std::int32_t);
+  }
+
+ private:
+  struct Node {
+    double key;
+    std::int32_t next;  ///< next particle of the same bucket list, -1 at its end
+    std::int32_t prev;  ///< previous particle, or -(bucket + 1) for the first of a list
+  };
+  /// Keys at or above this are "never" (physics::kNever = 1e300): they stay in the overflow list.
+  static constexpr double kFinite = 1e299;
+
+  /// Bucket of key k: the slot of its absolute bucket within the window, or nb_ (overflow).
+  std::int64_t slot_of(double k) const {
+    const double q = k * inv_w_;
+    if (!(q < static_cast<double>(cur_ + nb_))) return nb_;  // beyond the window (or NaN)
+    const std::int64_t b = std::max(static_cast<std::int64_t>(std::floor(q)), cur_);
+    return b & mask_;
+  }
+  void link_into(std::int32_t i, std::int64_t s) {
+    Node& nd = node_[i];
+    const std::int32_t h = head_[static_cast<std::size_t>(s)];
+    nd.next = h;
+    nd.prev = static_cast<std::int32_t>(-(s + 1));
+    if (h >= 0) node_[h].prev = i;
+    head_[static_cast<std::size_t>(s)] = i;
+  }
+  void link(std::int32_t i) { link_into(i, slot_of(node_[i].key)); }
+  void unlink(std::int32_t i) {
+    const Node& nd = node_[i];
+    if (nd.prev >= 0) node_[nd.prev].next = nd.next;
+    else head_[static_cast<std::size_t>(-nd.prev - 1)] = nd.next;
+    if (nd.next >= 0) node_[nd.next].prev = nd.prev;
+  }
+
+  /// Width w, current bucket at key kmin, every particle linked afresh.
+  void relink(double w, double kmin) {
+    if (!(w > 0.0) || !std::isfinite(w)) w = 1.0;
+    // keep absolute bucket numbers far below 2^62 (kmin / w is about the events so far)
+    if (kmin < kFinite && kmin / w > 1e15) w = kmin / 1e15;
+    w_ = w;
+    inv_w_ = 1.0 / w;
+    cur_ = kmin < kFinite ? static_cast<std::int64_t>(std::floor(std::max(kmin, 0.0) * inv_w_)) : 0;
+    redistribute_at_ = cur_ + nb_;
+    pops_ = 0;
+    std::fill(head_.begin(), head_.end(), -1);
+    for (std::int32_t i = size(); i-- > 0;) link(i);  // lists in ascending index order
+    top_ = -1;
+  }
+
+  /// Once per revolution: keys per bucket far from kPerBucket -> relink with the measured rate.
+  bool retune() {
+    const double per = static_cast<double>(pops_) / static_cast<double>(nb_);
+    pops_ = 0;
+    if (per >= kPerBucket / 4.0 && per <= 4.0 * kPerBucket) return false;
+    const double w = w_ * kPerBucket / std::max(per, 1.0 / static_cast<double>(nb_));
+    relink(w, cur_ * w_);  // the current bucket's start: no key is below it
+    return true;
+  }
+
+  /// Move the overflow keys that now fall in the window into their buckets.
+  void redistribute() {
+    redistribute_at_ = cur_ + nb_;
+    std::int32_t j = head_[static_cast<std::size_t>(nb_)];
+    while (j >= 0) {
+      const std::int32_t nx = node_[j].next;
+      const std::int64_t s = slot_of(node_[j].key);
+      if (s != nb_) {
+        unlink(j);
+        link_into(j, s);
+      }
+      j = nx;
+    }
+  }
+
+  /// Every key is in the overflow list: move the window to the smallest. Returns true (and sets
+  /// top_) when the smallest key is "never", which then stays in the overflow list.
+  bool jump() {
+    std::int32_t best = -1;
+    double bk = std::numeric_limits<double>::infinity();
+    for (std::int32_t j = head_[static_cast<std::size_t>(nb_)]; j >= 0; j = node_[j].next)
+      if (best < 0 || node_[j].key < bk || (node_[j].key == bk && j < best)) {
+        best = j;
+        bk = node_[j].key;
+      }
+    if (!(bk < kFinite)) {
+      top_ = best;
+      return true;
+    }
+    cur_ = static_cast<std::int64_t>(std::floor(bk * inv_w_));
+    pops_ = 0;
+    redistribute();
+    return false;
+  }
+
+  std::vector<Node> node_;
+  std::vector<std::int32_t> head_;  ///< nb_ bucket lists, then the overflow list
+  std::int64_t nb_ = 1, mask_ = 0;
+  std::int64_t cur_ = 0;              ///< absolute bucket number of the current bucket
+  std::int64_t redistribute_at_ = 1;  ///< cur_ at the next redistribution of the overflow list
+  double w_ = 1.0, inv_w_ = 1.0;
+  std::uint64_t pops_ = 0;  ///< top() searches since the last revolution
+  std::int32_t top_ = -1;   ///< cached top(), -1 when unknown
+};
+
+}  // namespace granmix::engine
