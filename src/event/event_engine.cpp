@@ -143,6 +143,7 @@ class EventEngine::Impl {
       next_resort_ = resort_every_;
     }
 
+    queue_.assign(N_);  // keys set below; its links serve peculiar_kinetic_energy() as scratch till then
     KE_ = peculiar_kinetic_energy(nullptr);
     KE_target_ = KE_;
     update_temperature();
@@ -153,7 +154,6 @@ class EventEngine::Impl {
     const double g = min_gap_over_sigma();
     if (g < -1e-9)
       throw core::InputError("event engine: the initial state overlaps (smallest gap " + num(g) + " sigma_ij)");
-    queue_.assign(N_);
     for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
     requeue_all();
   }
@@ -390,8 +390,9 @@ class EventEngine::Impl {
 #endif
   }
 
-  /// Appends to the candidate buffer every particle j != i in the cells at offsets [lo_d, hi_d]
-  /// per dimension around i's cell, with the periodic wrap of its cell packed into 6 bits
+  /// Appends to the candidate buffer every particle in the cells at offsets [lo_d, hi_d] per
+  /// dimension around i's cell (i itself included: see gather_cells()), with the periodic wrap of
+  /// its cell packed into 6 bits
   /// ((wx+1) | (wy+1) << 2 | (wz+1) << 4). Gathering first and evaluating afterwards turns the
   /// pointer chase through the cell lists into independent loads of the particles. Ranges up to
   /// kTableRange read a neighbour-cell table (`st`, see build_stencils()); wider ones, which have
@@ -403,44 +404,50 @@ class EventEngine::Impl {
       const int Q = 2 * r + 1;
       const std::size_t q =
           static_cast<std::size_t>((axis_case(ci[2], r) * Q + axis_case(ci[1], r)) * Q + axis_case(ci[0], r));
-      gather_cells(i, self, st.off.data() + q * st.K, st.code.data() + q * st.K, st.K);
+      gather_cells(self, st.off.data() + q * st.K, st.code.data() + q * st.K, st.K);
       return;
     }
     scratch_off_.clear();
     scratch_code_.clear();
     append_box_cells(ci, lo, hi, scratch_off_, scratch_code_);
-    gather_cells(i, self, scratch_off_.data(), scratch_code_.data(), static_cast<int>(scratch_off_.size()));
+    gather_cells(self, scratch_off_.data(), scratch_code_.data(), static_cast<int>(scratch_off_.size()));
   }
 
-  /// The K cells at linear offsets off[k] from cell `self`, with wrap codes code[k].
-  void gather_cells(std::int32_t i, int self, const int* off, const std::uint8_t* code, int K) {
+  /// The K cells at linear offsets off[k] from cell `self`, with wrap codes code[k]. Particle i
+  /// itself may be among them: its pair time with itself is kNever (r = 0, v = 0: not approaching),
+  /// so it is kept as a harmless candidate rather than tested for in every cell.
+  void gather_cells(int self, const int* off, const std::uint8_t* code, int K) {
     std::size_t n = ncand_;
-    if (n + 2 * static_cast<std::size_t>(K) > cand_j_.size()) grow_candidates(n + 2 * static_cast<std::size_t>(K));
+    if (n + 3 * static_cast<std::size_t>(K) > cand_j_.size()) grow_candidates(n + 3 * static_cast<std::size_t>(K));
     std::int32_t* cj = cand_j_.data();
     std::uint8_t* cw = cand_w_.data();
     const std::int32_t* head = head_.data() + self;
     const std::int32_t* next = next_.data() + 1;
+    const Particle* p = p_.data();
     for (int k = 0; k < K; ++k) {
-      // cells hold ~0.5-1 particles: the first two list entries are read without branches
-      // (next_[-1 + 1] = -1 makes the second read valid for an empty cell)
+      // cells hold ~0.5 particles: the first three list entries are read without branches
+      // (next_[-1 + 1] = -1 makes the reads after an empty entry valid)
       const std::int32_t h0 = head[off[k]];
       const std::int32_t h1 = next[h0];
+      const std::int32_t h2 = next[h1];
       const std::uint8_t w = code[k];
-      __builtin_prefetch(&p_[h0 < 0 ? i : h0]);  // the evaluation loads them: start the misses now
-      __builtin_prefetch(&p_[h1 < 0 ? i : h1]);
+      __builtin_prefetch(p + h0);  // the evaluation loads them: start the misses now (a prefetch
+      __builtin_prefetch(p + h1);  // of p - 1 for an empty entry cannot fault)
       cj[n] = h0; cw[n] = w;
-      n += static_cast<std::size_t>((h0 >= 0) & (h0 != i));
+      n += static_cast<std::uint32_t>(h0) >> 31 ^ 1u;
       cj[n] = h1; cw[n] = w;
-      n += static_cast<std::size_t>((h1 >= 0) & (h1 != i));
-      if (__builtin_expect(h1 >= 0, 0)) {
-        for (std::int32_t j = next[h1]; j >= 0; j = next[j]) {
-          if (n + 1 + 2 * static_cast<std::size_t>(K) > cand_j_.size()) {
-            grow_candidates(n + 1 + 2 * static_cast<std::size_t>(K));
+      n += static_cast<std::uint32_t>(h1) >> 31 ^ 1u;
+      cj[n] = h2; cw[n] = w;
+      n += static_cast<std::uint32_t>(h2) >> 31 ^ 1u;
+      if (__builtin_expect(h2 >= 0, 0)) {
+        for (std::int32_t j = next[h2]; j >= 0; j = next[j]) {
+          if (n + 1 + 3 * static_cast<std::size_t>(K) > cand_j_.size()) {
+            grow_candidates(n + 1 + 3 * static_cast<std::size_t>(K));
             cj = cand_j_.data();
             cw = cand_w_.data();
           }
           cj[n] = j; cw[n] = w;
-          n += static_cast<std::size_t>(j != i);
+          ++n;
         }
       }
     }
@@ -734,19 +741,21 @@ class EventEngine::Impl {
   /// Kinetic energy in the centre-of-mass frame, sum_i m_i |v_i - V|^2 / 2, and (if wanted) the
   /// centre-of-mass velocity V. Collisions conserve momentum, so they change only this part.
   /// Sums run in the caller's id order (not storage order, which the periodic re-sort changes),
-  /// so the rescaling factor, and hence the dynamics, is bitwise the same in both modes.
-  double peculiar_kinetic_energy(double* V_out) const {
-    std::vector<std::int32_t> order(static_cast<std::size_t>(N_));  // transient, 4 bytes per particle
-    for (std::int32_t i = 0; i < N_; ++i) order[id_[i]] = i;
+  /// so the rescaling factor, and hence the dynamics, is bitwise the same in both modes. The id
+  /// order is kept in the queue's links (no transient array): the caller rebuilds the queue after.
+  double peculiar_kinetic_energy(double* V_out) {
+    for (std::int32_t i = 0; i < N_; ++i) queue_.scratch(id_[i], 0) = i;
     double P[3] = {0, 0, 0}, M = 0;
-    for (const std::int32_t i : order) {
+    for (std::int32_t k = 0; k < N_; ++k) {
+      const std::int32_t i = queue_.scratch(k, 0);
       const double m = mass_[p_[i].sp];
       P[0] += m * p_[i].vx; P[1] += m * p_[i].vy; P[2] += m * p_[i].vz;
       M += m;
     }
     const double V[3] = {P[0] / M, P[1] / M, P[2] / M};
     double ke = 0.0;
-    for (const std::int32_t i : order) {
+    for (std::int32_t k = 0; k < N_; ++k) {
+      const std::int32_t i = queue_.scratch(k, 0);
       const double ux = p_[i].vx - V[0], uy = p_[i].vy - V[1], uz = p_[i].vz - V[2];
       ke += 0.5 * mass_[p_[i].sp] * (ux * ux + uy * uy + uz * uz);
     }
@@ -759,18 +768,22 @@ class EventEngine::Impl {
   /// slower per collision at N = 32 000 after 300 cpp); re-sorting every kResortCpp cpp keeps
   /// neighbours close in memory. Pure relabelling: event keys, times and counters move with the
   /// particles, so the event sequence is unchanged (the queue breaks exact ties by index, which
-  /// a relabelling may reorder). Transient memory: 4 bytes per particle plus one bit (the inverse
-  /// permutation lives in the queue's links, which the rebuild at the end relinks anyway).
+  /// a relabelling may reorder). Transient memory: one bit per particle (the permutation and its
+  /// inverse live in the queue's links, which the rebuild at the end relinks anyway).
   void resort() {
     const std::size_t Nz = static_cast<std::size_t>(N_);
-    std::vector<std::int32_t> perm(Nz);  // new -> old
+    // perm (new -> old) and its inverse in the queue's two link words (rebuilt at the end)
     std::size_t n = 0;
     for (std::size_t c = 0; c < head_.size(); ++c)
-      for (std::int32_t j = head_[c]; j >= 0; j = next_[j + 1]) perm[n++] = j;
+      for (std::int32_t j = head_[c]; j >= 0; j = next_[j + 1]) {
+        if (n == Nz) throw core::RunError("event engine: cell lists hold a particle twice (internal error)");
+        queue_.scratch(static_cast<std::int32_t>(n++), 1) = j;
+      }
     if (n != Nz) throw core::RunError("event engine: cell lists lost a particle (internal error)");
-    for (std::size_t k = 0; k < Nz; ++k) queue_.scratch(perm[k]) = static_cast<std::int32_t>(k);  // old -> new
+    auto perm = [&](std::size_t k) { return static_cast<std::size_t>(queue_.scratch(static_cast<std::int32_t>(k), 1)); };
+    for (std::size_t k = 0; k < Nz; ++k) queue_.scratch(static_cast<std::int32_t>(perm(k)), 0) = static_cast<std::int32_t>(k);
     for (std::size_t k = 0; k < Nz; ++k)
-      if (partner_[k] >= 0) partner_[k] = queue_.scratch(partner_[k]);
+      if (partner_[k] >= 0) partner_[k] = queue_.scratch(partner_[k], 0);
     // in-place permutation new[i] = old[perm[i]] of every per-particle array, following cycles
     std::vector<bool> done(Nz, false);
     auto move = [&](std::size_t dst, std::size_t src) {
@@ -794,7 +807,7 @@ class EventEngine::Impl {
       std::size_t i = start;
       for (;;) {
         done[i] = true;
-        const std::size_t src = static_cast<std::size_t>(perm[i]);
+        const std::size_t src = perm(i);
         if (src == start) {
           p_[i] = fp;
           for (int d = 0; d < 3; ++d) lc_[3 * i + d] = fl[d];
@@ -916,6 +929,7 @@ class EventEngine::Impl {
     t_at_scale_ = now_;
     ln_scale_ = 0.0;
     KE_ = peculiar_kinetic_energy(nullptr);
+    queue_.rebuild();  // relink after peculiar_kinetic_energy()'s use of the links
     KE_target_ = KE_;
     update_temperature();
   }

@@ -106,13 +106,13 @@ class CalendarQueue {
     }
   }
 
-  /// One int32 per particle of the queue's own storage, free for the caller's use between a
-  /// change of the particles' numbering and the rebuild() that must follow it (rebuild() relinks
-  /// every particle from its key, so the links may be overwritten meanwhile). The event engine's
-  /// resort() keeps its inverse permutation here, so a renumbering needs no second 4-byte array.
-  std::int32_t& scratch(std::int32_t i) {
+  /// Two int32 words per particle (word 0 or 1) of the queue's own storage, free for the caller's
+  /// use until the rebuild() that must follow (rebuild() relinks every particle from its key, so
+  /// the links may be overwritten meanwhile; keys are kept). The event engine keeps a resort's
+  /// permutation and its inverse, and the id order of its kinetic sums, here: no transient arrays.
+  std::int32_t& scratch(std::int32_t i, int word) {
     top_ = -1;
-    return node_[i].next;
+    return word == 0 ? node_[i].next : node_[i].prev;
   }
 
   double width() const { return w_; }
