@@ -172,8 +172,8 @@ class EventEngine::Impl {
     double best = std::numeric_limits<double>::infinity();
     int bestM = 0;
     for (int k = 1; k <= 4; ++k) {
-      // memory: at most ~2 cells per particle (wider cells than sigma_max / k are still correct)
-      const int Mmem = static_cast<int>(std::floor(std::cbrt(std::max(27.0, 2.0 * N_)) + 1e-9));
+      // memory: at most ~2.5 cells per particle (2.5 lets an equal-size binary at phi = 0.2 take w just above sigma: 43 cells per side instead of 40 at N = 32 000, 6 % fewer instructions) (wider cells than sigma_max / k are still correct)
+      const int Mmem = static_cast<int>(std::floor(std::cbrt(std::max(27.0, 2.5 * N_)) + 1e-9));
       const int M = std::min(static_cast<int>(std::floor(L_ / (smax / k * (1.0 + 1e-9)))), Mmem);
       if (M < 3 || M > 32000) continue;
       const double w = L_ / M;

@@ -12,7 +12,7 @@
 ///   positions are wrapped whenever all particles are synchronised (rescaling, or drift > 100 L).
 /// - Cells: one cubic grid of width w, but a per-species-pair search range r_ab = ceil(sigma_ab/w)
 ///   (so w can be smaller than the largest diameter when that pays off, e.g. at size ratio 3-4 with
-///   few large spheres). w is chosen by a small cost model; at most ~2 cells per particle. The
+///   few large spheres). w is chosen by a small cost model; at most ~2.5 cells per particle. The
 ///   neighbour cells of a cell come from per-boundary-case tables of linear offsets and periodic
 ///   wrap codes (ranges <= 2), so no cell, interior or at a box face, does wrap arithmetic; the
 ///   pair times of the gathered candidates are computed two at a time with SSE2.
@@ -20,7 +20,7 @@
 ///   its next cell crossing) in a calendar queue (event_queue.hpp: O(1) updates, the smallest key
 ///   by a scan of the current bucket of ~3 keys; ties by particle index). A predicted collision
 ///   stores the partner's event counter; it is stale (and the particle is simply re-predicted) when
-///   the partner has collided since. Memory: 128 bytes per particle; the transient arrays of a
+///   the partner has collided since. Memory: 128-130 bytes per particle; the transient arrays of a
 ///   resort and of the kinetic sums live in the queue's links (measured peak RSS 144-145 bytes per
 ///   particle above the process baseline at N = 32 000, most of the rest code pages and the stack).
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
