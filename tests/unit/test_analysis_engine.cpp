@@ -141,6 +141,12 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   // is checked as stated: the 3 % check fails here by that bias (about -3.5 %) plus noise, a measured physical
   // effect of this N, not a tolerance to widen. Beside it, with zeta0* fixed to the directly measured cooling
   // rate, the fitted eta* is checked against Enskog. GRANMIX_RELAX_RUNS sets R (default 400, ~2-4 min).
+  // Larger ensembles (2026-12-17, two of 1800 runs side by side: GRANMIX_RELAX_RUNS=1800 GRANMIX_RELAX_SEED0=11
+  // and =1811, 14 min each): free fit zeta0* = 0.2320 +- 0.0041 and 0.2380 +- 0.0030 against the direct 0.2468
+  // (together -4.3 +- 1.0 %: the 3 % check fails beyond noise), eta* = 1.879 +- 0.013 and 1.896 +- 0.012 (Enskog
+  // 1.887); s_1 = -0.1782 +- 0.0017 and -0.1759 +- 0.0008 (6.5-7.9 % faster than -0.1652), s_2 = -0.5884 +- 0.0023
+  // and -0.5899 +- 0.0025; the first ensemble's free zeta0* is also 12 % below Enskog's 0.2637 (the direct rate
+  // itself is 6.4 % below it).
   // GRANMIX_RELAX_L=0.6 (400 runs): direct zeta0* = 0.2537, shell 1 (k_red = 0.881, k l_mfp = 0.32)
   // -0.4629 +- 0.0069 against -0.4787 (3.3 % slower; no dependence on Z there: finite-k l_mfp viscosity), and
   // only one shell with k l_mfp <= 0.35: the free fit has no intercept, the fixed one gives eta* = 1.85.
@@ -151,9 +157,12 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   double zeta_direct = 0;
   const char* runs_env = std::getenv("GRANMIX_RELAX_RUNS");
   const int R = runs_env ? std::max(4, std::atoi(runs_env)) : 400;
+  // GRANMIX_RELAX_SEED0 (default 11): the first seed, so that independent ensembles can run side by side
+  const char* seed_env = std::getenv("GRANMIX_RELAX_SEED0");
+  const std::uint64_t seed0 = seed_env ? std::strtoull(seed_env, nullptr, 10) : 11;
   for (int r = 0; r < R; ++r) {
     double z = 0;
-    runs.push_back(record(c, 11 + static_cast<std::uint64_t>(r), 0.25, &z));
+    runs.push_back(record(c, seed0 + static_cast<std::uint64_t>(r), 0.25, &z));
     zeta_direct += z / R;
   }
   ASSERT_GT(runs.front().N, 0);
