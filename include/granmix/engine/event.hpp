@@ -12,7 +12,7 @@
 ///   positions are wrapped whenever all particles are synchronised (rescaling, or drift > 100 L).
 /// - Cells: one cubic grid of width w, but a per-species-pair search range r_ab = ceil(sigma_ab/w)
 ///   (so w can be smaller than the largest diameter when that pays off, e.g. at size ratio 3-4 with
-///   few large spheres). w is chosen by a small cost model; at most ~2.5 cells per particle. The
+///   few large spheres). w is chosen by a small cost model; at most 2-2.5 cells per particle. The
 ///   neighbour cells of a cell come from per-boundary-case tables of linear offsets and periodic
 ///   wrap codes (ranges <= 2), so no cell, interior or at a box face, does wrap arithmetic; the
 ///   pair times of the gathered candidates are computed two at a time with SSE2.
