@@ -49,6 +49,8 @@ enum class StepPath { kAuto, kFlat };
 /// per work item.
 template <class PosView, class SpeciesView, class MemSpace, bool Atomic = true>
 struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>> {
+  /// Host backends: the partner's position is prefetched this many pairs ahead.
+  static constexpr int kPrefetchPairs = 16;
   PosView x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
   PairTables<MemSpace> pairs;
@@ -109,6 +111,14 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const float* KOKKOS_RESTRICT pup = sigma_up.data();
     const double hb = h_bound;
     for (int p = p0; p < p1; ++p) {
+#if !(defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__))
+      if (p + kPrefetchPairs < p1) {
+        const int jn = ps[p + kPrefetchPairs];
+        __builtin_prefetch(px + jn);
+        __builtin_prefetch(py + jn);
+        __builtin_prefetch(pz + jn);
+      }
+#endif
       const int i = pf[p], j = ps[p];
       const double rx = min_image(px[i] - px[j], L, invL), ry = min_image(py[i] - py[j], L, invL),
                    rz = min_image(pz[i] - pz[j], L, invL);
