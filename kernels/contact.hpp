@@ -448,6 +448,25 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
     if (t < count(0)) accelerate(list(t), ks);
   }
 
+  /// Host backends: start the loads of the particle a few places ahead in the list (the touched
+  /// particles are scattered; each has about ten arrays to read or write).
+  KOKKOS_FORCEINLINE_FUNCTION void prefetch(const int i) const {
+#if !(defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__))
+    __builtin_prefetch(&species(i));
+    __builtin_prefetch(&vx(i));
+    __builtin_prefetch(&vy(i));
+    __builtin_prefetch(&vz(i));
+    __builtin_prefetch(&ax(i), 1);
+    __builtin_prefetch(&ay(i), 1);
+    __builtin_prefetch(&az(i), 1);
+    __builtin_prefetch(&fx(i), 1);
+    __builtin_prefetch(&fy(i), 1);
+    __builtin_prefetch(&fz(i), 1);
+#else
+    (void)i;
+#endif
+  }
+
   KOKKOS_FORCEINLINE_FUNCTION void accelerate(const int i, double* ks) const {
     const int sp = species(i);
     const double m = mass(sp), inv_m = 1.0 / m;
@@ -489,7 +508,14 @@ struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, Ma
         acc.ay(i) = 0.0;
         acc.az(i) = 0.0;
       });
-    for_each_in_block(acc.list, acc.count, region, t, [&](const int i) { acc.accelerate(i, ks); });
+    const int b = region(t), e = region(t + 1);
+    const int own_end = b + acc.count(t * kCountStride), foreign_begin = e - acc.count(t * kCountStride + kForeignCount);
+    constexpr int D = 8;  // prefetch distance (list entries)
+    for (int q = b; q < own_end; ++q) {
+      if (q + D < own_end) acc.prefetch(acc.list(q + D));
+      acc.accelerate(acc.list(q), ks);
+    }
+    for (int q = foreign_begin; q < e; ++q) acc.accelerate(acc.list(q), ks);
     if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };
