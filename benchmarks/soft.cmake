@@ -9,3 +9,13 @@ if(Python3_Interpreter_FOUND)
   set_tests_properties(bench.soft_accuracy.quick PROPERTIES LABELS bench TIMEOUT 300
                        ENVIRONMENT GRANMIX_BUILD=${PROJECT_BINARY_DIR})
 endif()
+# Per-kernel wall times of any Kokkos run (a Kokkos Tools library; the README's per-kernel
+# figures): KOKKOS_PROFILE_LIBRARY=build/lib/libgranmix_kernel_timer.so build/bin/bench_soft ...
+add_library(granmix_kernel_timer SHARED ${CMAKE_CURRENT_LIST_DIR}/kernel_timer.cpp)
+set_target_properties(granmix_kernel_timer PROPERTIES LIBRARY_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
+target_link_libraries(granmix_kernel_timer PRIVATE granmix_warnings)
+add_test(NAME bench.kernel_timer.quick
+         COMMAND ${CMAKE_COMMAND} -E env KOKKOS_PROFILE_LIBRARY=$<TARGET_FILE:granmix_kernel_timer>
+                 $<TARGET_FILE:bench_soft> --N 2000 --steps 50 --warmup 10 --repeat 1 --kokkos-threads=1)
+set_tests_properties(bench.kernel_timer.quick PROPERTIES LABELS bench TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "us/call  granmix::soft::pair_forces")
