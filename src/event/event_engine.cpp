@@ -428,7 +428,12 @@ class EventEngine::Impl {
     std::uint8_t* cw = cand_w_.data();
     const std::int32_t* head = head_.data() + self;
     const std::int32_t* next = next_.data() + 1;
-    const Particle* p = p_.data();
+    // prefetch addresses in integer arithmetic: for an empty entry (-1) that is the line before
+    // the array, which a prefetch may name (it cannot fault) but a pointer may not
+    const std::uintptr_t p = reinterpret_cast<std::uintptr_t>(p_.data());
+    auto line = [p](std::int32_t j) {
+      return reinterpret_cast<const void*>(p + static_cast<std::uintptr_t>(static_cast<std::intptr_t>(j)) * sizeof(Particle));
+    };
     for (int k = 0; k < K; ++k) {
       // cells hold ~0.5 particles: the first three list entries are read without branches
       // (next_[-1 + 1] = -1 makes the reads after an empty entry valid)
@@ -436,8 +441,8 @@ class EventEngine::Impl {
       const std::int32_t h1 = next[h0];
       const std::int32_t h2 = next[h1];
       const std::uint8_t w = code[k];
-      __builtin_prefetch(p + h0);  // the evaluation loads them: start the misses now (a prefetch
-      __builtin_prefetch(p + h1);  // of p - 1 for an empty entry cannot fault)
+      __builtin_prefetch(line(h0));  // the evaluation loads them: start the misses now
+      __builtin_prefetch(line(h1));
       cj[n] = h0; cw[n] = w;
       n += static_cast<std::uint32_t>(h0) >> 31 ^ 1u;
       cj[n] = h1; cw[n] = w;
