@@ -143,7 +143,7 @@ TEST(AnalysisEngine, Event_RelaxationRatesGiveEnskogCoefficients_Full) {
   // rate, the fitted eta* is checked against Enskog. GRANMIX_RELAX_RUNS sets R (default 400, ~2-4 min).
   // Larger ensembles (2026-12-17, two of 1800 runs side by side: GRANMIX_RELAX_RUNS=1800 GRANMIX_RELAX_SEED0=11
   // and =1811, 14 min each): free fit zeta0* = 0.2320 +- 0.0041 and 0.2380 +- 0.0030 against the direct 0.2468
-  // (together -4.3 +- 1.0 %: the 3 % check fails beyond noise), eta* = 1.879 +- 0.013 and 1.896 +- 0.012 (Enskog
+  // (weighted together -4.4 +- 1.0 %: 4.5 standard errors from zero, 1.4 beyond the 3 % line), eta* = 1.879 +- 0.013 and 1.896 +- 0.012 (Enskog
   // 1.887); s_1 = -0.1782 +- 0.0017 and -0.1759 +- 0.0008 (6.5-7.9 % faster than -0.1652), s_2 = -0.5884 +- 0.0023
   // and -0.5899 +- 0.0025; the first ensemble's free zeta0* is also 12 % below Enskog's 0.2637 (the direct rate
   // itself is 6.4 % below it).
