@@ -111,14 +111,12 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const float* KOKKOS_RESTRICT pup = sigma_up.data();
     const double hb = h_bound;
     for (int p = p0; p < p1; ++p) {
-#if !(defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__))
       if (p + kPrefetchPairs < p1) {
         const int jn = ps[p + kPrefetchPairs];
-        __builtin_prefetch(px + jn);
-        __builtin_prefetch(py + jn);
-        __builtin_prefetch(pz + jn);
+        prefetch_line(px + jn);
+        prefetch_line(py + jn);
+        prefetch_line(pz + jn);
       }
-#endif
       const int i = pf[p], j = ps[p];
       const double rx = min_image(px[i] - px[j], L, invL), ry = min_image(py[i] - py[j], L, invL),
                    rz = min_image(pz[i] - pz[j], L, invL);
@@ -451,20 +449,16 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   /// Host backends: start the loads of the particle a few places ahead in the list (the touched
   /// particles are scattered; each has about ten arrays to read or write).
   KOKKOS_FORCEINLINE_FUNCTION void prefetch(const int i) const {
-#if !(defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__))
-    __builtin_prefetch(&species(i));
-    __builtin_prefetch(&vx(i));
-    __builtin_prefetch(&vy(i));
-    __builtin_prefetch(&vz(i));
-    __builtin_prefetch(&ax(i), 1);
-    __builtin_prefetch(&ay(i), 1);
-    __builtin_prefetch(&az(i), 1);
-    __builtin_prefetch(&fx(i), 1);
-    __builtin_prefetch(&fy(i), 1);
-    __builtin_prefetch(&fz(i), 1);
-#else
-    (void)i;
-#endif
+    prefetch_line(&species(i));
+    prefetch_line(&vx(i));
+    prefetch_line(&vy(i));
+    prefetch_line(&vz(i));
+    prefetch_line<1>(&ax(i));
+    prefetch_line<1>(&ay(i));
+    prefetch_line<1>(&az(i));
+    prefetch_line<1>(&fx(i));
+    prefetch_line<1>(&fy(i));
+    prefetch_line<1>(&fz(i));
   }
 
   KOKKOS_FORCEINLINE_FUNCTION void accelerate(const int i, double* ks) const {
@@ -508,14 +502,8 @@ struct OwnedAccelerations : ArraySum<OwnedAccelerations<PosView, SpeciesView, Ma
         acc.ay(i) = 0.0;
         acc.az(i) = 0.0;
       });
-    const int b = region(t), e = region(t + 1);
-    const int own_end = b + acc.count(t * kCountStride), foreign_begin = e - acc.count(t * kCountStride + kForeignCount);
-    constexpr int D = 8;  // prefetch distance (list entries)
-    for (int q = b; q < own_end; ++q) {
-      if (q + D < own_end) acc.prefetch(acc.list(q + D));
-      acc.accelerate(acc.list(q), ks);
-    }
-    for (int q = foreign_begin; q < e; ++q) acc.accelerate(acc.list(q), ks);
+    for_each_in_block(acc.list, acc.count, region, t, [&](const int i) { acc.accelerate(i, ks); },
+                      [&](const int j) { acc.prefetch(j); });
     if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };

@@ -230,20 +230,16 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
   /// Host backends: start the loads of a particle a few places ahead in the list (the touched
   /// particles are scattered; each has ten arrays to read or write).
   KOKKOS_FORCEINLINE_FUNCTION void prefetch(const int i) const {
-#if !(defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__))
-    __builtin_prefetch(&species(i));
-    __builtin_prefetch(&ax(i));
-    __builtin_prefetch(&ay(i));
-    __builtin_prefetch(&az(i));
-    __builtin_prefetch(&vx(i), 1);
-    __builtin_prefetch(&vy(i), 1);
-    __builtin_prefetch(&vz(i), 1);
-    __builtin_prefetch(&x(i), 1);
-    __builtin_prefetch(&y(i), 1);
-    __builtin_prefetch(&z(i), 1);
-#else
-    (void)i;
-#endif
+    prefetch_line(&species(i));
+    prefetch_line(&ax(i));
+    prefetch_line(&ay(i));
+    prefetch_line(&az(i));
+    prefetch_line<1>(&vx(i));
+    prefetch_line<1>(&vy(i));
+    prefetch_line<1>(&vz(i));
+    prefetch_line<1>(&x(i));
+    prefetch_line<1>(&y(i));
+    prefetch_line<1>(&z(i));
   }
 
   KOKKOS_FORCEINLINE_FUNCTION void kick(const int i, double* sums) const {
@@ -332,14 +328,8 @@ struct OwnedDriftKick : ArraySum<OwnedDriftKick<PosView, SpeciesView, MassView, 
   KOKKOS_FORCEINLINE_FUNCTION void contribute(const int t, double* sums) const {
     const double start = seconds.extent(0) > 0 ? host_clock() : 0.0;
     for (int g = t; g < segments; g += blocks) drift.run(seg(g), seg(g + 1));
-    const int b = region(t), e = region(t + 1);
-    const int own_end = b + kick.count(t * kCountStride), foreign_begin = e - kick.count(t * kCountStride + kForeignCount);
-    constexpr int D = 8;  // prefetch distance (list entries)
-    for (int q = b; q < own_end; ++q) {
-      if (q + D < own_end) kick.prefetch(kick.list(q + D));
-      kick.kick(kick.list(q), sums);
-    }
-    for (int q = foreign_begin; q < e; ++q) kick.kick(kick.list(q), sums);
+    for_each_in_block(kick.list, kick.count, region, t, [&](const int i) { kick.kick(i, sums); },
+                      [&](const int j) { kick.prefetch(j); });
     if (seconds.extent(0) > 0) seconds(t * kSecondsStride) += host_clock() - start;
   }
 };

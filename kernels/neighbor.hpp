@@ -402,6 +402,17 @@ KOKKOS_INLINE_FUNCTION double host_clock() {
 #endif
 }
 
+/// Host backends: start loading the cache line at `p` (for writing when Write); nothing in
+/// device code. The address may lie outside any object: a prefetch cannot fault.
+template <int Write = 0>
+KOKKOS_FORCEINLINE_FUNCTION void prefetch_line(const void* p) {
+#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+  (void)p;
+#else
+  __builtin_prefetch(p, Write);
+#endif
+}
+
 /// Doubles between two owner blocks' timers in TouchedLists::seconds (a cache line each).
 constexpr int kSecondsStride = 8;
 
@@ -448,12 +459,29 @@ inline int block_size(const Seg& seg, const int P, const int G, const int t) {
   return n;
 }
 
-/// f(i) for every particle i of block t's part of a touched list.
+/// The touched passes' prefetch distance (list entries; see for_each_in_block).
+constexpr int kTouchedAhead = 8;
+
+/// f(i) for every particle i of block t's part of a touched list. With `ahead`, ahead(j) is
+/// called first for the particle kTouchedAhead entries further on in the own part (the touched
+/// particles are scattered: it prefetches their lines; the short foreign part goes without). The
+/// plain form is its own loop: forwarded to the other with an empty `ahead`, the zeroing pass of
+/// owned_accelerations ran 1.4x as long (kernel timer, N = 262 144, 5 rounds).
 template <class IntView, class F>
 KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& region,
                                                    const int t, F&& f) {
   const int b = region(t), e = region(t + 1);
   for (int q = b; q < b + count(t * kCountStride); ++q) f(list(q));
+  for (int q = e - count(t * kCountStride + kForeignCount); q < e; ++q) f(list(q));
+}
+template <class IntView, class F, class A>
+KOKKOS_FORCEINLINE_FUNCTION void for_each_in_block(const IntView& list, const IntView& count, const IntView& region,
+                                                   const int t, F&& f, A&& ahead) {
+  const int b = region(t), e = region(t + 1), own_end = b + count(t * kCountStride);
+  for (int q = b; q < own_end; ++q) {
+    if (q + kTouchedAhead < own_end) ahead(list(q + kTouchedAhead));
+    f(list(q));
+  }
   for (int q = e - count(t * kCountStride + kForeignCount); q < e; ++q) f(list(q));
 }
 

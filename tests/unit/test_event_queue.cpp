@@ -46,6 +46,14 @@ struct Checked {
   }
 };
 
+/// n keys drawn from the exponential distribution of mean 1 (the engine's event delays).
+std::vector<double> exponential_keys(std::mt19937_64& rng, std::int32_t n) {
+  std::exponential_distribution<double> ex(1.0);
+  std::vector<double> keys(static_cast<std::size_t>(n));
+  for (auto& k : keys) k = ex(rng);
+  return keys;
+}
+
 /// The engine's pattern: events in time order; each pop gives the popped particle a key
 /// `delay()` ahead of now and, with probability p_other, a random other particle one too.
 template <class Delay>
@@ -70,9 +78,7 @@ TEST(CalendarQueue, MatchesOrderedSetOnEngineLikeWorkload) {
   std::mt19937_64 rng(12345);
   const std::int32_t n = 5000;
   std::exponential_distribution<double> ex(1.0);
-  std::vector<double> keys(n);
-  for (auto& k : keys) k = ex(rng);
-  Checked c(keys);
+  Checked c(exponential_keys(rng, n));
   int bad = 0;
   run_workload(c, rng, 200000, 0.6, [&] { return ex(rng); }, &bad);
   EXPECT_EQ(bad, 0);
@@ -90,9 +96,7 @@ TEST(CalendarQueue, KeysBeforeTheLastPopped) {
   const std::int32_t n = 3000;
   std::exponential_distribution<double> ex(1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<double> keys(n);
-  for (auto& k : keys) k = ex(rng);
-  Checked c(keys);
+  Checked c(exponential_keys(rng, n));
   int bad = 0;
   run_workload(c, rng, 50000, 0.5, [&] { return u(rng) < 0.05 ? -5.0 * ex(rng) / n : ex(rng); }, &bad);
   EXPECT_EQ(bad, 0);
@@ -117,9 +121,7 @@ TEST(CalendarQueue, FollowsARateThatChangesByOrdersOfMagnitude) {
   std::mt19937_64 rng(99);
   const std::int32_t n = 4000;
   std::exponential_distribution<double> ex(1.0);
-  std::vector<double> keys(n);
-  for (auto& k : keys) k = ex(rng);
-  Checked c(keys);
+  Checked c(exponential_keys(rng, n));
   const double w0 = c.q.width();
   double scale = 1.0;
   int bad = 0;
