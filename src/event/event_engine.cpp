@@ -175,7 +175,7 @@ class EventEngine::Impl {
       // memory: at most 2 cells per particle, or 2.5 while the cell heads stay within 512 KB (about
       // an L2 cache): 2.5 lets the equal-size binary at phi = 0.2 take w just above sigma (43 cells
       // per side instead of 40 at N = 32 000: 6 % fewer instructions, 1.02-1.08x), but at N = 256 000
-      // the larger head array cost more in misses than it saved (0.96x, median of 10 alternating
+      // the larger head array cost more in misses than it saved (0.97x, median of 10 alternating
       // rounds). Wider cells than sigma_max / k are still correct.
       const double max_cells = std::max(2.0 * N_, std::min(2.5 * N_, 131072.0));
       const int Mmem = static_cast<int>(std::floor(std::cbrt(std::max(27.0, max_cells)) + 1e-9));

@@ -21,7 +21,7 @@
 ///   by a scan of the current bucket of ~3 keys; ties by particle index). A predicted collision
 ///   stores the partner's event counter; it is stale (and the particle is simply re-predicted) when
 ///   the partner has collided since. Memory: 128-130 bytes per particle; the transient arrays of a
-///   resort and of the kinetic sums live in the queue's links (measured peak RSS 144-145 bytes per
+///   resort and of the kinetic sums live in the queue's links (measured peak RSS 147-148 bytes per
 ///   particle above the process baseline at N = 32 000, most of the rest code pages and the stack).
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
 ///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and

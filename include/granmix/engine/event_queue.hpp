@@ -30,7 +30,7 @@ namespace granmix::engine {
 class CalendarQueue {
  public:
   /// Target mean number of keys per bucket. Instructions of a whole run (callgrind,
-  /// `bench_event 256 1 300` and `bench_event 32000 1 6`): 1.5 and 6 both cost 0.1-0.2 % more
+  /// `bench_event 256 1 300` and `bench_event 32000 1 6`): 1.5 and 6 both cost 0.2-0.4 % more
   /// than 3 at either size; timings could not tell them apart.
   static constexpr double kPerBucket = 3.0;
 
