@@ -1,7 +1,7 @@
 /// \file bench_event.cpp
 /// Whole-run speed driver of the event engine (not a timed test): binary x1 = 0.5, m1/m2 = 2,
 /// alpha = 0.9, phi = 0.2, from a random start, one thread, rescaling on.
-/// Usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0]
+/// Usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]
 /// Prints collisions/s, events per collision, peak RSS per particle (above the process baseline)
 /// and the engine's own array bytes per particle.
 #include <chrono>
@@ -11,6 +11,8 @@
 #include <exception>
 #include <fstream>
 #include <string>
+#include <vector>
+#include <algorithm>
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
@@ -24,23 +26,69 @@ long long rss_bytes(const char* key) {
     if (line.rfind(key, 0) == 0) return std::atoll(line.c_str() + std::string(key).size()) * 1024LL;
   return 0;
 }
+/// simd = "ab": sse2 against avx512 in alternating chunks of one process (see the file comment).
+int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) {
+  using Clock = std::chrono::steady_clock;
+  if (granmix::engine::resolve_event_simd("auto") != "avx512") {
+    std::printf("simd=ab: this CPU runs only the SSE2 loop, nothing to compare\n");
+    return 0;
+  }
+  const auto init = granmix::core::make_initial_state(sc.mixture, box, 1);
+  sc.engine.simd = "sse2";
+  granmix::engine::EventEngine a(sc.mixture, sc.engine, sc.run, init);
+  sc.engine.simd = "avx512";
+  granmix::engine::EventEngine b(sc.mixture, sc.engine, sc.run, init);
+  std::vector<double> ratio;
+  double ta = 0, tb = 0;
+  const double chunk = cpp >= 100 ? 1.0 : 0.5;
+  for (double c = chunk; c <= cpp + 1e-9; c += chunk) {
+    const bool a_first = ratio.size() % 2 == 0;  // alternate which engine goes first
+    double s[2];
+    for (int k = 0; k < 2; ++k) {
+      auto& e = (k == 0) == a_first ? a : b;
+      const auto t0 = Clock::now();
+      e.advance_to_cpp(c);
+      s[(k == 0) == a_first ? 0 : 1] = std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    ta += s[0];
+    tb += s[1];
+    ratio.push_back(s[0] / s[1]);
+  }
+  if (a.collisions() != b.collisions()) {
+    std::fprintf(stderr, "bench_event: the two loops ran different dynamics (%llu against %llu collisions)\n",
+                 static_cast<unsigned long long>(a.collisions()), static_cast<unsigned long long>(b.collisions()));
+    return 1;
+  }
+  std::vector<double> sorted = ratio;
+  std::sort(sorted.begin(), sorted.end());
+  const auto q = [&](double f) { return sorted[static_cast<std::size_t>(f * static_cast<double>(sorted.size() - 1))]; };
+  const double coll = static_cast<double>(a.collisions());
+  std::printf("N=%lld size_ratio=%g cpp=%g chunks=%zu collisions=%.0f\n", static_cast<long long>(box.N),
+              sc.mixture.diameter[0] / sc.mixture.diameter[1], cpp, ratio.size(), coll);
+  std::printf("sse2_collisions_per_second=%.4g avx512_collisions_per_second=%.4g\n", coll / ta, coll / tb);
+  std::printf("time_ratio_sse2_over_avx512 median=%.3f quartiles=%.3f..%.3f\n", q(0.5), q(0.25), q(0.75));
+  return 0;
+}
 }  // namespace
 
 int main(int argc, char** argv) try {
   for (int i = 1; i < argc; ++i)
     if (argv[i][0] == '-' && !(argv[i][1] >= '0' && argv[i][1] <= '9')) {
-      std::printf("usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0]\n");
+      std::printf("usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]\n");
       return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
     }
   const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
   const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
   const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;
   const bool reference = argc > 4 && std::atoi(argv[4]) != 0;
+  const std::string simd = argc > 5 ? argv[5] : "auto";  // engine.simd: auto, avx512, sse2
   const long long base = rss_bytes("VmRSS:");
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, ratio, 0.2, 0.9, 0.9, 0.9);
   sc.engine.reference = reference;
+  sc.engine.simd = simd;
   const auto box = granmix::core::box_for_count(sc.mixture, N);
+  if (simd == "ab") return ab(sc, box, cpp);
   const auto t0 = std::chrono::steady_clock::now();
   granmix::engine::EventEngine e(sc, box, 1);
   const auto t1 = std::chrono::steady_clock::now();
@@ -50,7 +98,8 @@ int main(int argc, char** argv) try {
   const double secs = std::chrono::duration<double>(t2 - t1).count();
   const double coll = static_cast<double>(e.collisions());
   const long long peak = rss_bytes("VmHWM:");
-  std::printf("N=%lld size_ratio=%g cpp=%g cells/side=%d\n", N, ratio, cpp, e.cells_per_side());
+  std::printf("N=%lld size_ratio=%g cpp=%g cells/side=%d simd=%s\n", N, ratio, cpp, e.cells_per_side(),
+              granmix::engine::resolve_event_simd(simd).c_str());
   std::printf("setup_s=%.3f run_s=%.3f collisions=%.0f\n", setup, secs, coll);
   std::printf("collisions_per_second=%.4g\n", coll / secs);
   std::printf("events_per_collision=%.4f\n", static_cast<double>(e.events()) / coll);

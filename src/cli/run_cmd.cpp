@@ -14,6 +14,7 @@
 #include "granmix/analysis/modes.hpp"
 #include "granmix/analysis/spectra.hpp"
 #include "granmix/core/error.hpp"
+#include "granmix/engine/event.hpp"
 #include "granmix/engine/run.hpp"
 #include "granmix/engine/soft.hpp"
 #include "granmix/io/h5.hpp"
@@ -259,6 +260,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
       j.integer("threads", st.threads);
       j.str("kokkos_backend", st.backend);
     }
+    if (!soft) j.str("simd", engine::resolve_event_simd(sc.engine.simd));  // the pair-time loop that ran
     if (!sc.output.file.empty()) j.str("output", sc.output.file);
     if (!error.empty()) j.str("error", error);
     std::cout << j.str() << "\n";

@@ -20,6 +20,18 @@
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+// GCC 12's AVX-512 headers set their "undefined" vectors from themselves, which -Wmaybe-uninitialized
+// reports wherever the intrinsics inline (GCC bug 105593): not a finding about this code.
+#if !defined(__clang__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
+#include <immintrin.h>
+#if !defined(__clang__)
+#pragma GCC diagnostic pop
+#endif
+#endif
 
 namespace granmix::engine {
 
@@ -61,6 +73,97 @@ double enskog_cpp_rate_T1(const core::Mixture& m, double n_total, double phi) {
   return rate;
 }
 
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define GRANMIX_EVENT_AVX512 1
+/// Does this CPU (and the OS, which must save the zmm state) run AVX-512 F and DQ code?
+bool cpu_has_avx512() { return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq"); }
+
+/// The candidate loop of EventEngine::Impl::best_of_candidates() eight candidates at a time with
+/// AVX-512 (compiled for it here only, called only where cpu_has_avx512()): every lane does the
+/// IEEE operations of pair_time_of() in its order (no FMA: the target enables none), so each time
+/// is bitwise the one of the SSE2 and scalar loops; of each eight the first lane with the smallest
+/// time wins if it beats the best so far, which resolves ties as the scalar loop does. Each
+/// candidate's particle is one 64-byte line: eight lines are loaded and transposed (24 shuffles)
+/// into x, y, z, t, vx, vy, vz and the word holding species and images. n must be a multiple of
+/// 8 (the caller pads with i itself: kNever). sg: sigma of a.sp with each species (s of them).
+__attribute__((target("avx512f,avx512dq"))) void best_of_eight_avx512(const Particle* p, const std::int32_t* cj,
+                                                                      const std::uint8_t* cw, std::size_t n,
+                                                                      const Particle& a, const double* sg, int s,
+                                                                      double L, double& best, std::int32_t& bp) {
+  const __m512d ax = _mm512_set1_pd(a.x), ay = _mm512_set1_pd(a.y), az = _mm512_set1_pd(a.z), at = _mm512_set1_pd(a.t);
+  const __m512d avx = _mm512_set1_pd(a.vx), avy = _mm512_set1_pd(a.vy), avz = _mm512_set1_pd(a.vz);
+  const __m512d Lv = _mm512_set1_pd(L), zero = _mm512_setzero_pd(), never = _mm512_set1_pd(kNever);
+  const __m512i ix = _mm512_set1_epi64(a.img[0] - 1), iy = _mm512_set1_epi64(a.img[1] - 1),
+                iz = _mm512_set1_epi64(a.img[2] - 1);
+  const __m512i three = _mm512_set1_epi64(3), byte = _mm512_set1_epi64(0xff);
+  // sigma by species: a permutation of a register holding the row (s <= 8), else a gather
+  const __m512d sg_row = _mm512_maskz_loadu_pd(static_cast<__mmask8>(s >= 8 ? 0xff : (1u << s) - 1u), sg);
+  const __m512i lo2 = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), hi2 = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
+  double b_t = best;
+  std::int32_t b_j = bp;
+  for (std::size_t k = 0; k < n; k += 8) {
+    __m512d r[8];
+    for (int l = 0; l < 8; ++l) r[l] = _mm512_load_pd(&p[cj[k + l]].x);
+    // 8 x 8 transpose: rows are particles [x y z t vx vy vz word], columns the fields
+    const __m512d t0 = _mm512_unpacklo_pd(r[0], r[1]), t1 = _mm512_unpackhi_pd(r[0], r[1]);
+    const __m512d t2 = _mm512_unpacklo_pd(r[2], r[3]), t3 = _mm512_unpackhi_pd(r[2], r[3]);
+    const __m512d t4 = _mm512_unpacklo_pd(r[4], r[5]), t5 = _mm512_unpackhi_pd(r[4], r[5]);
+    const __m512d t6 = _mm512_unpacklo_pd(r[6], r[7]), t7 = _mm512_unpackhi_pd(r[6], r[7]);
+    const __m512d s0 = _mm512_permutex2var_pd(t0, lo2, t2), s1 = _mm512_permutex2var_pd(t0, hi2, t2);
+    const __m512d s2 = _mm512_permutex2var_pd(t1, lo2, t3), s3 = _mm512_permutex2var_pd(t1, hi2, t3);
+    const __m512d s4 = _mm512_permutex2var_pd(t4, lo2, t6), s5 = _mm512_permutex2var_pd(t4, hi2, t6);
+    const __m512d s6 = _mm512_permutex2var_pd(t5, lo2, t7), s7 = _mm512_permutex2var_pd(t5, hi2, t7);
+    const __m512d bx = _mm512_shuffle_f64x2(s0, s4, 0x44), bvx = _mm512_shuffle_f64x2(s0, s4, 0xEE);
+    const __m512d bz = _mm512_shuffle_f64x2(s1, s5, 0x44), bvz = _mm512_shuffle_f64x2(s1, s5, 0xEE);
+    const __m512d by = _mm512_shuffle_f64x2(s2, s6, 0x44), bvy = _mm512_shuffle_f64x2(s2, s6, 0xEE);
+    const __m512d bt = _mm512_shuffle_f64x2(s3, s7, 0x44);
+    const __m512i word = _mm512_castpd_si512(_mm512_shuffle_f64x2(s3, s7, 0xEE));
+    // word: counter (bits 0-31), species (32-39), img[0..2] (40-47, 48-55, 56-63, signed)
+    const __m512i sp = _mm512_and_si512(_mm512_srli_epi64(word, 32), byte);
+    const __m512i w = _mm512_cvtepu8_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(cw + k)));
+    const __m512i kxi = _mm512_add_epi64(ix, _mm512_sub_epi64(_mm512_and_si512(w, three),
+                                                               _mm512_srai_epi64(_mm512_slli_epi64(word, 16), 56)));
+    const __m512i kyi = _mm512_add_epi64(iy, _mm512_sub_epi64(_mm512_and_si512(_mm512_srli_epi64(w, 2), three),
+                                                               _mm512_srai_epi64(_mm512_slli_epi64(word, 8), 56)));
+    const __m512i kzi = _mm512_add_epi64(iz, _mm512_sub_epi64(_mm512_srli_epi64(w, 4), _mm512_srai_epi64(word, 56)));
+    const __m512d kx = _mm512_mul_pd(_mm512_cvtepi64_pd(kxi), Lv);
+    const __m512d ky = _mm512_mul_pd(_mm512_cvtepi64_pd(kyi), Lv);
+    const __m512d kz = _mm512_mul_pd(_mm512_cvtepi64_pd(kzi), Lv);
+    const __m512d tr = _mm512_max_pd(at, bt);
+    const __m512d di = _mm512_sub_pd(tr, at), dj = _mm512_sub_pd(tr, bt);
+    const __m512d rx = _mm512_sub_pd(_mm512_sub_pd(_mm512_add_pd(ax, _mm512_mul_pd(avx, di)),
+                                                   _mm512_add_pd(bx, _mm512_mul_pd(bvx, dj))), kx);
+    const __m512d ry = _mm512_sub_pd(_mm512_sub_pd(_mm512_add_pd(ay, _mm512_mul_pd(avy, di)),
+                                                   _mm512_add_pd(by, _mm512_mul_pd(bvy, dj))), ky);
+    const __m512d rz = _mm512_sub_pd(_mm512_sub_pd(_mm512_add_pd(az, _mm512_mul_pd(avz, di)),
+                                                   _mm512_add_pd(bz, _mm512_mul_pd(bvz, dj))), kz);
+    const __m512d vx = _mm512_sub_pd(avx, bvx), vy = _mm512_sub_pd(avy, bvy), vz = _mm512_sub_pd(avz, bvz);
+    const __m512d sig = s <= 8 ? _mm512_permutexvar_pd(sp, sg_row) : _mm512_i64gather_pd(sp, sg, 8);
+    const __m512d B = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, vx), _mm512_mul_pd(ry, vy)), _mm512_mul_pd(rz, vz));
+    const __m512d C = _mm512_sub_pd(_mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(rx, rx), _mm512_mul_pd(ry, ry)),
+                                                  _mm512_mul_pd(rz, rz)),
+                                    _mm512_mul_pd(sig, sig));
+    const __m512d A = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(vx, vx), _mm512_mul_pd(vy, vy)), _mm512_mul_pd(vz, vz));
+    const __m512d D = _mm512_sub_pd(_mm512_mul_pd(B, B), _mm512_mul_pd(A, C));
+    const __m512d root = _mm512_sqrt_pd(_mm512_max_pd(D, zero));
+    const __m512d hit = _mm512_div_pd(C, _mm512_add_pd(_mm512_sub_pd(zero, B), root));
+    const __mmask8 overlapping = _mm512_cmp_pd_mask(C, zero, _CMP_LE_OQ);
+    const __mmask8 valid = _mm512_cmp_pd_mask(B, zero, _CMP_LT_OQ) &
+                           (overlapping | _mm512_cmp_pd_mask(D, zero, _CMP_GT_OQ));
+    const __m512d dt = _mm512_mask_mov_pd(never, valid, _mm512_mask_mov_pd(hit, overlapping, zero));
+    const __m512d tv = _mm512_min_pd(_mm512_add_pd(tr, dt), never);
+    const double m = _mm512_reduce_min_pd(tv);
+    if (m < b_t) {
+      const unsigned first = static_cast<unsigned>(__builtin_ctz(_mm512_cmp_pd_mask(tv, _mm512_set1_pd(m), _CMP_EQ_OQ)));
+      b_t = m;
+      b_j = cj[k + first];
+    }
+  }
+  best = b_t;
+  bp = b_j;
+}
+#endif
+
 std::string num(double v) {
   std::ostringstream o;
   o.precision(6);
@@ -92,6 +195,7 @@ class EventEngine::Impl {
       throw core::InputError("event engine: box side L = " + num(L_) + " must exceed 2 sigma_max = " +
                              num(2.0 * sigma_max));
     reference_ = es.reference;
+    avx512_ = resolve_event_simd(es.simd) == "avx512";
     rescale_ = rs.rescale;
     tc_ = es.tc;
     if (!(tc_ >= 0.0) || !std::isfinite(tc_))
@@ -481,6 +585,20 @@ class EventEngine::Impl {
     double b_t = best;
     std::int32_t b_j = bp;
     std::size_t k = 0;
+#if defined(GRANMIX_EVENT_AVX512)
+    if (avx512_) {
+      // pad to a multiple of 8 with i itself (wrap code "no wrap": its pair time is kNever)
+      const std::size_t n8 = (ncand_ + 7) & ~static_cast<std::size_t>(7);
+      if (n8 > cand_j_.size()) grow_candidates(n8);
+      for (std::size_t q = ncand_; q < n8; ++q) {
+        cand_j_[q] = i;
+        cand_w_[q] = 0x15;
+      }
+      best_of_eight_avx512(p_.data(), cand_j_.data(), cand_w_.data(), n8, a, sg, s_, L_, best, bp);
+      ncand_ = 0;
+      return;
+    }
+#endif
 #if defined(__SSE2__)
     {
       const __m128d ax = _mm_set1_pd(a.x), ay = _mm_set1_pd(a.y), az = _mm_set1_pd(a.z), at = _mm_set1_pd(a.t);
@@ -1057,6 +1175,7 @@ class EventEngine::Impl {
   std::vector<double> mass_, sig_, alpha_;
   std::vector<std::int64_t> Ni_;
   bool reference_ = false, rescale_ = true, force_elastic_ = false;
+  bool avx512_ = false;  // best_of_candidates() eight pairs at a time (engine.simd)
   double tc_ = 0, tc_abs_ = 0, rate1_ = 0, nuH_coef_ = 0;
   // cells
   int M_ = 0;
@@ -1094,6 +1213,22 @@ class EventEngine::Impl {
   bool log_on_ = false;
   std::vector<CollisionRecord> log_;
 };
+
+std::string resolve_event_simd(const std::string& requested) {
+#if defined(GRANMIX_EVENT_AVX512)
+  const bool has = cpu_has_avx512();
+#else
+  const bool has = false;
+#endif
+  if (requested == "auto") return has ? "avx512" : "sse2";
+  if (requested == "sse2") return requested;
+  if (requested == "avx512") {
+    if (!has)
+      throw core::InputError("engine.simd = \"avx512\": this CPU (or this build) has no AVX-512 F and DQ; allowed here: \"auto\", \"sse2\"");
+    return requested;
+  }
+  throw core::InputError("engine.simd = \"" + requested + "\" is not allowed; allowed values: \"auto\", \"avx512\", \"sse2\"");
+}
 
 EventEngine::EventEngine(const core::Mixture& mixture, const core::EngineSettings& engine,
                          const core::RunSettings& run, const core::Snapshot& initial)

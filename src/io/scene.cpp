@@ -49,6 +49,7 @@ const std::vector<KeyInfo> kKeys = {
     {"engine", "kind", "string", "\"event\" (exact hard spheres) or \"soft\" (Kokkos spring-dashpot); default \"event\""},
     {"engine", "tc", "float", "TC model time in Enskog mean free times, [0, 0.1]; 0 turns it off; default 1e-5"},
     {"engine", "reference", "bool", "event engine: slow exact all-pairs reference mode; default false"},
+    {"engine", "simd", "string", "event engine: pair-time loop \"auto\" (the widest this CPU runs), \"avx512\" or \"sse2\"; bitwise the same results; default \"auto\""},
     {"engine", "overlap", "float", "soft engine: target overlap delta/sigma12 at sqrt(3T/mu_ij), (0, 0.1]; default 0.005"},
     {"engine", "steps_per_contact", "integer", "soft engine: time steps per shortest contact time, [10, 100000]; default 50"},
     {"engine", "skin", "float", "soft engine: Verlet skin in units of the smallest diameter, (0, 2]; default 0.3"},
@@ -406,6 +407,9 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
     throw InputError("engine.kind = \"" + e.kind + "\" is not allowed; allowed values: \"event\", \"soft\"");
   e.tc = r.number("engine", "tc", e.tc, 0.0, 0.1, false, false, "[0, 0.1]");
   e.reference = r.boolean("engine", "reference", e.reference);
+  e.simd = r.string("engine", "simd", e.simd);
+  if (e.simd != "auto" && e.simd != "avx512" && e.simd != "sse2")
+    throw InputError("engine.simd = \"" + e.simd + "\" is not allowed; allowed values: \"auto\", \"avx512\", \"sse2\"");
   e.overlap = r.number("engine", "overlap", e.overlap, 0.0, 0.1, true, false, "(0, 0.1]");
   e.steps_per_contact = static_cast<int>(r.integer("engine", "steps_per_contact", e.steps_per_contact, 10, 100000));
   e.skin = r.number("engine", "skin", e.skin, 0.0, 2.0, true, false, "(0, 2]");
@@ -484,7 +488,7 @@ std::string scene_to_toml(const core::Scene& sc) {
   if (sc.box.L_over_L_vortex) o << "L_over_L_vortex = " << num(*sc.box.L_over_L_vortex) << "\n";
   const auto& e = sc.engine;
   o << "\n[engine]\nkind = " << str(e.kind) << "\ntc = " << num(e.tc) << "\nreference = " << (e.reference ? "true" : "false")
-    << "\noverlap = " << num(e.overlap) << "\nsteps_per_contact = " << e.steps_per_contact << "\nskin = " << num(e.skin)
+    << "\nsimd = " << str(e.simd) << "\noverlap = " << num(e.overlap) << "\nsteps_per_contact = " << e.steps_per_contact << "\nskin = " << num(e.skin)
     << "\noverlap_limit = " << num(e.overlap_limit) << "\n";
   const auto& r = sc.run;
   o << "\n[run]\ncpp = " << num(r.cpp) << "\nseed = " << r.seed << "\nrescale = " << (r.rescale ? "true" : "false")

@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "granmix/core/error.hpp"
 #include "granmix/core/initial_state.hpp"
@@ -24,6 +26,13 @@ bool full() {
 }
 #define SKIP_UNLESS_FULL() \
   if (!full()) GTEST_SKIP() << "full-size variant: set GRANMIX_FULL=1"
+
+/// The pair-time loops (engine.simd) this CPU runs: "sse2" always, "avx512" where it has it.
+std::vector<std::string> simd_paths() {
+  std::vector<std::string> p{"sse2"};
+  if (granmix::engine::resolve_event_simd("auto") == "avx512") p.push_back("avx512");
+  return p;
+}
 
 Scene scene_for(const Mixture& m) {
   Scene s;
@@ -149,32 +158,39 @@ void fast_matches_reference(bool rescale, const Mixture& mixture, std::int64_t N
   // the time) is the bound, far above round-off. With rescaling (2 rescales in 100 cpp)
   // the rescaling factor is summed in the caller's id order, so the fast path's periodic re-sort
   // into cell order (every 10 cpp) does not change it either.
+  // Every pair-time loop this CPU runs (engine.simd) is checked against the one reference.
   auto sc = scene_for(mixture);
   sc.run.rescale = rescale;
   const BoxCount box = granmix::core::box_for_count(sc.mixture, N);
   const auto init = granmix::core::make_initial_state(sc.mixture, box, 21);
   auto es_ref = sc.engine;
   es_ref.reference = true;
-  EventEngine fast(sc.mixture, sc.engine, sc.run, init), ref(sc.mixture, es_ref, sc.run, init);
-  ASSERT_GT(fast.cells_per_side(), 0);
+  EventEngine ref(sc.mixture, es_ref, sc.run, init);
   ASSERT_EQ(ref.cells_per_side(), 0);
-  fast.record_collisions(true);
   ref.record_collisions(true);
-  fast.advance_collisions(collisions);
   ref.advance_collisions(collisions);
-  const auto& a = fast.collision_log();
   const auto& b = ref.collision_log();
-  ASSERT_EQ(a.size(), b.size());
-  std::size_t first_diff = a.size();
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k].i != b[k].i || a[k].j != b[k].j || std::abs(a[k].time - b[k].time) > 1e-9 * std::max(1.0, b[k].time)) {
-      first_diff = k;
-      break;
-    }
-  EXPECT_EQ(first_diff, a.size()) << "first differing collision " << first_diff;
-  EXPECT_GT(fast.events(), fast.collisions());  // the fast path also processed cell crossings
-  EXPECT_GE(fast.min_gap(), -kOverlapTol);
   EXPECT_GE(ref.min_gap(), -kOverlapTol);
+  for (const std::string simd : simd_paths()) {
+    SCOPED_TRACE("engine.simd = " + simd);
+    auto es = sc.engine;
+    es.simd = simd;
+    EventEngine fast(sc.mixture, es, sc.run, init);
+    ASSERT_GT(fast.cells_per_side(), 0);
+    fast.record_collisions(true);
+    fast.advance_collisions(collisions);
+    const auto& a = fast.collision_log();
+    ASSERT_EQ(a.size(), b.size());
+    std::size_t first_diff = a.size();
+    for (std::size_t k = 0; k < a.size(); ++k)
+      if (a[k].i != b[k].i || a[k].j != b[k].j || std::abs(a[k].time - b[k].time) > 1e-9 * std::max(1.0, b[k].time)) {
+        first_diff = k;
+        break;
+      }
+    EXPECT_EQ(first_diff, a.size()) << "first differing collision " << first_diff;
+    EXPECT_GT(fast.events(), fast.collisions());  // the fast path also processed cell crossings
+    EXPECT_GE(fast.min_gap(), -kOverlapTol);
+  }
 }
 }  // namespace
 
@@ -195,6 +211,50 @@ TEST(EventEngine, FastPathMatchesReferenceWithFineCells) {
               static_cast<int>(std::ceil(m.sigma_ij(0, 0) / w - 1e-9)));
   ASSERT_GT(m.sigma_ij(0, 0) / w, 2.0) << "the cost model no longer picks fine cells here: choose another mixture";
   fast_matches_reference(true, m, 2000, 5000);  // 5000: the all-pairs reference is O(N) per prediction
+}
+
+TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
+  // engine.simd only changes how many pair times are computed at once: each lane does the IEEE
+  // operations of the scalar pair time in its order (no FMA contraction: -ffp-contract=off on the
+  // engine's source), so 2 x 10^5 collisions of 4000 particles (binary, size ratio 3, phi = 0.2,
+  // with rescaling and the re-sorts into cell order) must give the same log to the last bit.
+  // Where the CPU has only SSE2 there is one path and nothing to compare.
+  const auto paths = simd_paths();
+  if (paths.size() < 2) GTEST_SKIP() << "this CPU runs only the SSE2 loop";
+  const Mixture m = Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9);
+  const BoxCount box = granmix::core::box_for_count(m, 4000);
+  const auto init = granmix::core::make_initial_state(m, box, 5);
+  Scene sc = scene_for(m);
+  std::vector<std::vector<granmix::engine::CollisionRecord>> logs;
+  for (const std::string simd : paths) {
+    auto es = sc.engine;
+    es.simd = simd;
+    EventEngine e(m, es, sc.run, init);
+    e.record_collisions(true);
+    e.advance_collisions(200000);
+    logs.push_back(e.collision_log());
+  }
+  ASSERT_EQ(logs[0].size(), logs[1].size());
+  std::size_t first_diff = logs[0].size();
+  for (std::size_t k = 0; k < logs[0].size(); ++k)
+    if (logs[0][k].i != logs[1][k].i || logs[0][k].j != logs[1][k].j || logs[0][k].time != logs[1][k].time) {
+      first_diff = k;
+      break;
+    }
+  EXPECT_EQ(first_diff, logs[0].size()) << "first differing collision " << first_diff;
+}
+
+TEST(EventEngine, SimdSettingIsChecked) {
+  EXPECT_NO_THROW(granmix::engine::resolve_event_simd("sse2"));
+  EXPECT_THROW(granmix::engine::resolve_event_simd("avx2"), granmix::core::InputError);
+  if (granmix::engine::resolve_event_simd("auto") != "avx512") {
+    try {
+      granmix::engine::resolve_event_simd("avx512");
+      ADD_FAILURE() << "avx512 accepted on a CPU without it";
+    } catch (const granmix::core::InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("allowed here"), std::string::npos) << e.what();
+    }
+  }
 }
 
 TEST(EventEngine, StallStopsWithRunError) {

@@ -205,6 +205,7 @@ TEST(SceneErrors, MissingRequired) {
 
 TEST(SceneErrors, EngineKindAndOverrideSyntax) {
   EXPECT_TRUE(mentions(error_of(kBase, {"engine.kind=lattice"}), "allowed values: \"event\", \"soft\""));
+  EXPECT_TRUE(mentions(error_of(kBase, {"engine.simd=avx2"}), "allowed values: \"auto\", \"avx512\", \"sse2\""));
   EXPECT_TRUE(mentions(error_of(kBase, {"engine.kind"}), "expected section.key=value"));
   EXPECT_TRUE(mentions(error_of(kBase, {"engine.steps_per_contact=3"}), "engine.steps_per_contact = 3"));
 }

@@ -21,6 +21,7 @@ struct EngineSettings {
   // event-driven engine
   double tc = 1e-5;            ///< TC model: a collision within tc (in units of the Enskog mean free time) of either particle's previous collision is elastic; 0 turns the model off
   bool reference = false;      ///< slow exact reference mode (all-pairs prediction, no cells)
+  std::string simd = "auto";   ///< pair-time loop: "auto" (the widest this CPU runs), "avx512" or "sse2" (same results)
   // soft-sphere engine
   double overlap = 0.005;          ///< (default from the run-time-against-error table, README) largest overlap delta/sigma12 of an undamped head-on collision at sqrt(3T/mu_ij)
   int steps_per_contact = 50;      ///< time step = shortest pair contact time / steps_per_contact

@@ -49,6 +49,12 @@
 
 namespace granmix::engine {
 
+/// The pair-time loop the event engine runs for engine.simd = `requested`: "avx512" (eight pairs
+/// at a time, where the CPU has AVX-512 F and DQ) or "sse2" (two at a time; the portable scalar
+/// loop where SSE2 is absent). "auto" picks the first this CPU runs. Both give bitwise the same
+/// times, so the same dynamics. Throws core::InputError for "avx512" on a CPU without it.
+std::string resolve_event_simd(const std::string& requested);
+
 /// One executed collision (for tests comparing the fast path with the reference mode).
 struct CollisionRecord {
   std::int32_t i = 0, j = 0;  ///< particle ids, i < j
