@@ -21,11 +21,12 @@
 #include <emmintrin.h>
 #endif
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-// GCC 12's AVX-512 headers set their "undefined" vectors from themselves, which -Wmaybe-uninitialized
+// GCC 12's AVX-512 headers set their "undefined" vectors from themselves, which -W(maybe-)uninitialized
 // reports wherever the intrinsics inline (GCC bug 105593): not a finding about this code.
 #if !defined(__clang__)
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#pragma GCC diagnostic ignored "-Wuninitialized"
 #endif
 #include <immintrin.h>
 #if !defined(__clang__)
@@ -538,30 +539,41 @@ class EventEngine::Impl {
     auto line = [p](std::int32_t j) {
       return reinterpret_cast<const void*>(p + static_cast<std::uintptr_t>(static_cast<std::intptr_t>(j)) * sizeof(Particle));
     };
-    for (int k = 0; k < K; ++k) {
-      // cells hold ~0.5 particles: the first three list entries are read without branches
-      // (next_[-1 + 1] = -1 makes the reads after an empty entry valid)
-      const std::int32_t h0 = head[off[k]];
-      const std::int32_t h1 = next[h0];
-      const std::int32_t h2 = next[h1];
-      const std::uint8_t w = code[k];
-      __builtin_prefetch(line(h0));  // the evaluation loads them: start the misses now
-      __builtin_prefetch(line(h1));
-      cj[n] = h0; cw[n] = w;
-      n += static_cast<std::uint32_t>(h0) >> 31 ^ 1u;
-      cj[n] = h1; cw[n] = w;
-      n += static_cast<std::uint32_t>(h1) >> 31 ^ 1u;
-      cj[n] = h2; cw[n] = w;
-      n += static_cast<std::uint32_t>(h2) >> 31 ^ 1u;
-      if (__builtin_expect(h2 >= 0, 0)) {
-        for (std::int32_t j = next[h2]; j >= 0; j = next[j]) {
-          if (n + 1 + 3 * static_cast<std::size_t>(K) > cand_j_.size()) {
-            grow_candidates(n + 1 + 3 * static_cast<std::size_t>(K));
-            cj = cand_j_.data();
-            cw = cand_w_.data();
+    // Three passes over the cells, each a set of independent loads (so their misses overlap),
+    // instead of one chain head -> next -> next per cell: the first three list entries of every
+    // cell (next_[-1 + 1] = -1 makes the reads after an empty entry valid; cells hold ~0.5).
+    constexpr int kChunk = 32;
+    for (int k0 = 0; k0 < K; k0 += kChunk) {
+      const int k1 = std::min(K, k0 + kChunk);
+      std::int32_t e0[kChunk], e1[kChunk], e2[kChunk];
+      for (int k = k0; k < k1; ++k) e0[k - k0] = head[off[k]];
+      for (int k = k0; k < k1; ++k) {
+        e1[k - k0] = next[e0[k - k0]];
+        __builtin_prefetch(line(e0[k - k0]));  // the evaluation loads them: start the misses now
+      }
+      for (int k = k0; k < k1; ++k) {
+        e2[k - k0] = next[e1[k - k0]];
+        __builtin_prefetch(line(e1[k - k0]));
+      }
+      for (int k = k0; k < k1; ++k) {
+        const std::int32_t h0 = e0[k - k0], h1 = e1[k - k0], h2 = e2[k - k0];
+        const std::uint8_t w = code[k];
+        cj[n] = h0; cw[n] = w;
+        n += static_cast<std::uint32_t>(h0) >> 31 ^ 1u;
+        cj[n] = h1; cw[n] = w;
+        n += static_cast<std::uint32_t>(h1) >> 31 ^ 1u;
+        cj[n] = h2; cw[n] = w;
+        n += static_cast<std::uint32_t>(h2) >> 31 ^ 1u;
+        if (__builtin_expect(h2 >= 0, 0)) {
+          for (std::int32_t j = next[h2]; j >= 0; j = next[j]) {
+            if (n + 1 + 3 * static_cast<std::size_t>(K) > cand_j_.size()) {
+              grow_candidates(n + 1 + 3 * static_cast<std::size_t>(K));
+              cj = cand_j_.data();
+              cw = cand_w_.data();
+            }
+            cj[n] = j; cw[n] = w;
+            ++n;
           }
-          cj[n] = j; cw[n] = w;
-          ++n;
         }
       }
     }
