@@ -737,20 +737,38 @@ class EventEngine::Impl {
 
   /// Next cell crossing of i: time (not clamped), dimension and direction.
   double crossing(std::int32_t i, int& dim, int& dir) const {
+    // physics::slab_exit_delay() per axis without its branches on the sign of v (random, so every
+    // other one was mispredicted), bitwise its values: the wall ahead (lo + w or lo), (wall - x) / v
+    // clamped at 0, kNever for v = 0 (or NaN); the earliest axis wins, the first on ties. With
+    // SSE2 the selects are masks (compilers turn the portable ones back into branches).
+    const Particle& q = p_[i];
+    const double p[3] = {q.x, q.y, q.z};
+    const double v[3] = {q.vx, q.vy, q.vz};
     double best = kNever;
-    dim = -1;
-    dir = 0;
-    const double p[3] = {p_[i].x, p_[i].y, p_[i].z};
-    const double v[3] = {p_[i].vx, p_[i].vy, p_[i].vz};
+    int bd = -1;
     for (int d = 0; d < 3; ++d) {
-      const double lo = static_cast<double>(lc_[3 * i + d] + M_ * p_[i].img[d]) * w_;
-      const double dl = physics::slab_exit_delay(p[d], v[d], lo, lo + w_);
-      if (dl < kNever && p_[i].t + dl < best) {
-        best = p_[i].t + dl;
-        dim = d;
-        dir = v[d] > 0.0 ? 1 : -1;
-      }
+      const double lo = static_cast<double>(lc_[3 * i + d] + M_ * q.img[d]) * w_;
+      const double hi = lo + w_;
+#if defined(__SSE2__)
+      const __m128d V = _mm_set_sd(v[d]), zero = _mm_setzero_pd(), never = _mm_set_sd(kNever);
+      const __m128d up = _mm_cmpgt_sd(V, zero), moving = _mm_or_pd(up, _mm_cmplt_sd(V, zero));
+      const __m128d wall = _mm_or_pd(_mm_and_pd(up, _mm_set_sd(hi)), _mm_andnot_pd(up, _mm_set_sd(lo)));
+      const __m128d dl0 = _mm_max_sd(_mm_div_sd(_mm_sub_sd(wall, _mm_set_sd(p[d])), V), zero);  // dl > 0 ? dl : 0
+      const __m128d dl = _mm_or_pd(_mm_and_pd(moving, dl0), _mm_andnot_pd(moving, never));
+      const __m128d t = _mm_add_sd(_mm_set_sd(q.t), dl);
+      const __m128d B = _mm_set_sd(best);
+      const __m128d better = _mm_and_pd(_mm_cmplt_sd(dl, never), _mm_cmplt_sd(t, B));
+      best = _mm_cvtsd_f64(_mm_or_pd(_mm_and_pd(better, t), _mm_andnot_pd(better, B)));
+      bd = (_mm_movemask_pd(better) & 1) ? d : bd;
+#else
+      const double dl = physics::slab_exit_delay(p[d], v[d], lo, hi);
+      const bool better = dl < kNever && q.t + dl < best;
+      best = better ? q.t + dl : best;
+      bd = better ? d : bd;
+#endif
     }
+    dim = bd;
+    dir = bd < 0 ? 0 : (v[bd] > 0.0 ? 1 : -1);
     return best;
   }
 
