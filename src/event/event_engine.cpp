@@ -165,6 +165,14 @@ __attribute__((target("avx512f,avx512dq"))) void best_of_eight_avx512(const Part
 }
 #endif
 
+/// std::nearbyint(x) in the default rounding mode (to nearest, ties to even), bitwise, for
+/// |x| < 2^51, without a libm call (baseline x86-64 has no rounding instruction): adding and
+/// subtracting 1.5 x 2^52 rounds to an integer (exact IEEE arithmetic: no -ffast-math here).
+inline double round_nearest(double x) {
+  constexpr double kMagic = 6755399441055744.0;  // 1.5 x 2^52
+  return (x + kMagic) - kMagic;
+}
+
 std::string num(double v) {
   std::ostringstream o;
   o.precision(6);
@@ -858,9 +866,9 @@ class EventEngine::Impl {
     advance_particle(i);
     advance_particle(j);
     double rx = p_[i].x - p_[j].x, ry = p_[i].y - p_[j].y, rz = p_[i].z - p_[j].z;
-    rx -= L_ * std::nearbyint(rx / L_);
-    ry -= L_ * std::nearbyint(ry / L_);
-    rz -= L_ * std::nearbyint(rz / L_);
+    rx -= L_ * round_nearest(rx / L_);  // |rx| < 200 L: unwrapped positions are wrapped at 100 L
+    ry -= L_ * round_nearest(ry / L_);
+    rz -= L_ * round_nearest(rz / L_);
     const int a = p_[i].sp, b = p_[j].sp;
     double alpha = force_elastic_ ? 1.0 : alpha_[a * s_ + b];
     if (tc_abs_ > 0.0 && (now_ - last_coll_[i] < tc_abs_ || now_ - last_coll_[j] < tc_abs_)) {

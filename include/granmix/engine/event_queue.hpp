@@ -136,7 +136,9 @@ class CalendarQueue {
   std::int64_t slot_of(double k) const {
     const double q = k * inv_w_;
     if (!(q < static_cast<double>(cur_ + nb_))) return nb_;  // beyond the window (or NaN)
-    const std::int64_t b = std::max(static_cast<std::int64_t>(std::floor(q)), cur_);
+    // truncation, not std::floor (a libm call on baseline x86-64): the same after the max with
+    // cur_ >= 0 (keys and cur_ are never negative; a q in (-1, 0) truncates to 0 <= cur_)
+    const std::int64_t b = std::max(static_cast<std::int64_t>(q), cur_);
     return b & mask_;
   }
   void link_into(std::int32_t i, std::int64_t s) {
