@@ -15,7 +15,9 @@
 ///   few large spheres). w is chosen by a small cost model; at most 2-2.5 cells per particle. The
 ///   neighbour cells of a cell come from per-boundary-case tables of linear offsets and periodic
 ///   wrap codes (ranges <= 2), so no cell, interior or at a box face, does wrap arithmetic; the
-///   pair times of the gathered candidates are computed two at a time with SSE2.
+///   pair times of the gathered candidates are computed eight at a time with AVX-512 where the
+///   CPU has it, else two at a time with SSE2 (engine.simd; bitwise the same times). The cells'
+///   lists are read in three passes of independent loads (first, second, third entries).
 /// - Queue: one key per particle (the time of its earliest event: its best predicted collision or
 ///   its next cell crossing) in a calendar queue (event_queue.hpp: O(1) updates, the smallest key
 ///   by a scan of the current bucket of ~3 keys; ties by particle index). A predicted collision
