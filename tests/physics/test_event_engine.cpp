@@ -171,7 +171,7 @@ void fast_matches_reference(bool rescale, const Mixture& mixture, std::int64_t N
   ref.advance_collisions(collisions);
   const auto& b = ref.collision_log();
   EXPECT_GE(ref.min_gap(), -kOverlapTol);
-  for (const std::string simd : simd_paths()) {
+  for (const std::string& simd : simd_paths()) {
     SCOPED_TRACE("engine.simd = " + simd);
     auto es = sc.engine;
     es.simd = simd;
@@ -226,7 +226,7 @@ TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
   const auto init = granmix::core::make_initial_state(m, box, 5);
   Scene sc = scene_for(m);
   std::vector<std::vector<granmix::engine::CollisionRecord>> logs;
-  for (const std::string simd : paths) {
+  for (const std::string& simd : paths) {
     auto es = sc.engine;
     es.simd = simd;
     EventEngine e(m, es, sc.run, init);
