@@ -831,6 +831,24 @@ class EventEngine::Impl {
     __builtin_prefetch(&coll_time_[k]);
     __builtin_prefetch(&partner_count_[k]);
     __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
+    if (!reference_) {
+      // and one level further: the partner's line and the heads of the 9 rows of cells around k
+      // (its event predicts from them). partner_[k] and k's cell are the loads just prefetched:
+      // only these prefetches wait for them. 256 000 particles: 1.03-1.05x (14 alternating
+      // rounds, 13 of them faster); 32 000 (in cache): 1.00x.
+      const std::int32_t q = partner_[k];
+      if (q >= 0) __builtin_prefetch(&p_[q]);
+      const int cx = lc_[3 * k], cy = lc_[3 * k + 1], cz = lc_[3 * k + 2];
+      for (int dz = -1; dz <= 1; ++dz) {
+        int z = cz + dz;
+        z = z < 0 ? z + M_ : (z >= M_ ? z - M_ : z);
+        for (int dy = -1; dy <= 1; ++dy) {
+          int y = cy + dy;
+          y = y < 0 ? y + M_ : (y >= M_ ? y - M_ : y);
+          __builtin_prefetch(&head_[static_cast<std::size_t>((z * M_ + y) * M_ + cx)]);
+        }
+      }
+    }
   }
 
   void cell_crossing(std::int32_t i) {
