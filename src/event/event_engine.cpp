@@ -100,9 +100,12 @@ __attribute__((target("avx512f,avx512dq"))) void best_of_eight_avx512(const Part
   // sigma by species: a permutation of a register holding the row (s <= 8), else a gather
   const __m512d sg_row = _mm512_maskz_loadu_pd(static_cast<__mmask8>(s >= 8 ? 0xff : (1u << s) - 1u), sg);
   const __m512i lo2 = _mm512_setr_epi64(0, 1, 8, 9, 4, 5, 12, 13), hi2 = _mm512_setr_epi64(2, 3, 10, 11, 6, 7, 14, 15);
-  double b_t = best;
-  std::int32_t b_j = bp;
-  for (std::size_t k = 0; k < n; k += 8) {
+  // per lane: the smallest time so far and its candidate position (the first on ties: only a
+  // strictly smaller time replaces it); one reduction over the lanes at the end
+  __m512d minv = never;
+  __m512i minpos = _mm512_setzero_si512(), pos = _mm512_setr_epi64(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m512i eight = _mm512_set1_epi64(8);
+  for (std::size_t k = 0; k < n; k += 8, pos = _mm512_add_epi64(pos, eight)) {
     __m512d r[8];
     for (int l = 0; l < 8; ++l) r[l] = _mm512_load_pd(&p[cj[k + l]].x);
     // 8 x 8 transpose: rows are particles [x y z t vx vy vz word], columns the fields
@@ -153,15 +156,17 @@ __attribute__((target("avx512f,avx512dq"))) void best_of_eight_avx512(const Part
                            (overlapping | _mm512_cmp_pd_mask(D, zero, _CMP_GT_OQ));
     const __m512d dt = _mm512_mask_mov_pd(never, valid, _mm512_mask_mov_pd(hit, overlapping, zero));
     const __m512d tv = _mm512_min_pd(_mm512_add_pd(tr, dt), never);
-    const double m = _mm512_reduce_min_pd(tv);
-    if (m < b_t) {
-      const unsigned first = static_cast<unsigned>(__builtin_ctz(_mm512_cmp_pd_mask(tv, _mm512_set1_pd(m), _CMP_EQ_OQ)));
-      b_t = m;
-      b_j = cj[k + first];
-    }
+    const __mmask8 better = _mm512_cmp_pd_mask(tv, minv, _CMP_LT_OQ);
+    minv = _mm512_mask_mov_pd(minv, better, tv);
+    minpos = _mm512_mask_mov_epi64(minpos, better, pos);
   }
-  best = b_t;
-  bp = b_j;
+  // the smallest time, at its first position: what the scalar loop's strict "<" keeps
+  const double m = _mm512_reduce_min_pd(minv);
+  if (m < best) {
+    const __mmask8 at = _mm512_cmp_pd_mask(minv, _mm512_set1_pd(m), _CMP_EQ_OQ);
+    best = m;
+    bp = cj[_mm512_mask_reduce_min_epi64(at, minpos)];
+  }
 }
 #endif
 
