@@ -118,6 +118,11 @@ fi
 #       skipped in Kokkos' own sources and in every code that includes the installed headers
 #       (nothing in Kokkos core/containers/algorithms uses half_t);
 #   (c) CUDA >= 13: cudaMemPrefetchAsync takes a cudaMemLocation and a flags argument.
+# And one for running on a GPU newer than the build's arch (Kokkos 3.4.1 has no Hopper arch:
+# AMPERE80 code is sm_80 machine code plus compute_80 PTX, which the driver compiles for an H100):
+#   (d) Kokkos::Cuda::initialize aborts unless the kernels' compute capability has the device's
+#       major version; it now aborts only for kernels newer than the device (CUDA's own rule).
+# The install's marker .granmix-complete names the patch set; another set rebuilds it.
 source "$ROOT/scripts/cuda_env.sh"  # find_nvcc
 
 # Replace `old` by `new` in a file exactly once; exit with a message if `old` is not there.
@@ -133,6 +138,7 @@ PY
 }
 
 KOKKOS_CUDA_PREFIX="$CACHE/kokkos-cuda-install"
+KOKKOS_CUDA_PATCHES="granmix CUDA patches a-d"  # the marker's content; change it with the patches
 CUDA_CHECK="${GRANMIX_CUDA_CHECK:-0}"
 case "$CUDA_CHECK" in 0|1|auto) ;; *) log "GRANMIX_CUDA_CHECK must be 0, 1 or auto (is '$CUDA_CHECK')"; exit 1 ;; esac
 NVCC=""
@@ -145,7 +151,8 @@ if [ "$CUDA_CHECK" != "0" ]; then
     log "no nvcc found: the CUDA Kokkos build and compile check are skipped"
   fi
 fi
-if [ -n "$NVCC" ] && [ -z "${GRANMIX_KOKKOS_CUDA_ROOT:-}" ] && [ ! -f "$KOKKOS_CUDA_PREFIX/.granmix-complete" ]; then
+if [ -n "$NVCC" ] && [ -z "${GRANMIX_KOKKOS_CUDA_ROOT:-}" ] &&
+  ! grep -qxF "$KOKKOS_CUDA_PATCHES" "$KOKKOS_CUDA_PREFIX/.granmix-complete" 2>/dev/null; then
   cuda_version="$("$NVCC" --version | sed -n 's/.*release \([0-9][0-9]*\)\.\([0-9][0-9]*\).*/\1.\2/p' | head -n1)"
   cuda_major="${cuda_version%%.*}"
   if [ -z "$cuda_major" ]; then log "cannot read the CUDA version from $NVCC --version"; exit 1; fi
@@ -153,7 +160,7 @@ if [ -n "$NVCC" ] && [ -z "${GRANMIX_KOKKOS_CUDA_ROOT:-}" ] && [ ! -f "$KOKKOS_C
   cd "$CACHE/kokkos-src"
   t0=$SECONDS
   log "building Kokkos (CUDA $cuda_version + Serial, ${GRANMIX_CUDA_ARCH:-AMPERE80}) into $KOKKOS_CUDA_PREFIX"
-  rm -rf kokkos-cuda kokkos-cuda-build
+  rm -rf kokkos-cuda kokkos-cuda-build "$KOKKOS_CUDA_PREFIX"
   cp -a kokkos kokkos-cuda
   if [ "$cuda_major" -ge 12 ]; then
     patch_once kokkos-cuda/bin/nvcc_wrapper 'default_arch="sm_35"' 'default_arch="sm_80"' "(a) nvcc_wrapper arch"
@@ -171,6 +178,10 @@ if [ -n "$NVCC" ] && [ -z "${GRANMIX_KOKKOS_CUDA_ROOT:-}" ] && [ ! -f "$KOKKOS_C
                                                         space.cuda_device()},
                                         0 /*flags*/, space.cuda_stream())' "(c) cudaMemPrefetchAsync"
   fi
+  patch_once kokkos-cuda/core/src/Cuda/Kokkos_Cuda_Instance.cpp \
+    'if (compiled_major != cudaProp.major || compiled_minor > cudaProp.minor) {' \
+    'if (compiled_major > cudaProp.major ||
+        (compiled_major == cudaProp.major && compiled_minor > cudaProp.minor)) {' "(d) newer GPUs"
   # Only what granmix needs: no tests, no examples (core, containers and the small algorithms
   # library are Kokkos' whole build then).
   cmake -S kokkos-cuda -B kokkos-cuda-build -G Ninja \
@@ -185,7 +196,7 @@ if [ -n "$NVCC" ] && [ -z "${GRANMIX_KOKKOS_CUDA_ROOT:-}" ] && [ ! -f "$KOKKOS_C
   fi
   cmake --build kokkos-cuda-build -j "$JOBS" >/dev/null
   cmake --install kokkos-cuda-build >/dev/null
-  touch "$KOKKOS_CUDA_PREFIX/.granmix-complete"
+  echo "$KOKKOS_CUDA_PATCHES" >"$KOKKOS_CUDA_PREFIX/.granmix-complete"
   log "Kokkos CUDA build: $(( (SECONDS - t0) / 60 )) min $(( (SECONDS - t0) % 60 )) s"
   cd "$ROOT"
 fi
