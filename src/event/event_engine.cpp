@@ -81,9 +81,10 @@ bool cpu_has_avx512() { return __builtin_cpu_supports("avx512f") && __builtin_cp
 
 /// The candidate loop of EventEngine::Impl::best_of_candidates() eight candidates at a time with
 /// AVX-512 (compiled for it here only, called only where cpu_has_avx512()): every lane does the
-/// IEEE operations of pair_time_of() in its order (no FMA: the target enables none), so each time
-/// is bitwise the one of the SSE2 and scalar loops; of each eight the first lane with the smallest
-/// time wins if it beats the best so far, which resolves ties as the scalar loop does. Each
+/// IEEE operations of pair_time_of() in its order (no FMA: AVX-512 F has it, but this file is
+/// compiled with -ffp-contract=off, see sources.cmake), so each time is bitwise the one of the
+/// SSE2 and scalar loops; the first candidate with the smallest time wins if it beats the best so
+/// far, which resolves ties as the scalar loop does. Each
 /// candidate's particle is one 64-byte line: eight lines are loaded and transposed (24 shuffles)
 /// into x, y, z, t, vx, vy, vz and the word holding species and images. n must be a multiple of
 /// 8 (the caller pads with i itself: kNever). sg: sigma of a.sp with each species (s of them).
