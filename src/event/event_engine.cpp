@@ -843,7 +843,16 @@ class EventEngine::Impl {
       // only these prefetches wait for them. 256 000 particles: 1.03-1.05x (14 alternating
       // rounds, 13 of them faster); 32 000 (in cache): 1.00x.
       const std::int32_t q = partner_[k];
-      if (q >= 0) __builtin_prefetch(&p_[q]);
+      if (q >= 0) {
+        __builtin_prefetch(&p_[q]);
+        __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(q)]);
+        __builtin_prefetch(&last_coll_[q]);
+        __builtin_prefetch(&coll_time_[q]);
+        __builtin_prefetch(&partner_[q]);
+        queue_.prefetch(q);
+      }
+      __builtin_prefetch(&last_coll_[k]);
+      queue_.prefetch(k);
       const int cx = lc_[3 * k], cy = lc_[3 * k + 1], cz = lc_[3 * k + 2];
       for (int dz = -1; dz <= 1; ++dz) {
         int z = cz + dz;

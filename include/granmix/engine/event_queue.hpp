@@ -117,6 +117,9 @@ class CalendarQueue {
     return word == 0 ? node_[i].next : node_[i].prev;
   }
 
+  /// Start loading particle i's node (an update of i reads and writes it).
+  void prefetch(std::int32_t i) const { __builtin_prefetch(&node_[static_cast<std::size_t>(i)]); }
+
   double width() const { return w_; }
   std::int64_t buckets() const { return nb_; }
   std::size_t memory_bytes() const {
