@@ -2,3 +2,15 @@
 # ctest on a tiny system so it never rots; run it by hand for the real figures, e.g.
 #   bench_event 32000 1 100    bench_event 256000 3 100
 granmix_add_driver(bench_event bench_event.cpp LIBS granmix_event QUICK 2000 3 5)
+# The in-process comparison of the two pair-time loops (bench_event ... ab; it says so and
+# succeeds where the CPU has no AVX-512), and scripts/bench_alternate.sh, the alternating
+# rounds behind the README's ratios (unpinned here: GRANMIX_BENCH_CORE empty), each tiny.
+add_test(NAME bench.bench_event_ab.quick COMMAND bench_event 2000 1 2 0 ab)
+set_tests_properties(bench.bench_event_ab.quick PROPERTIES LABELS bench TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "time_ratio_sse2_over_avx512|only the SSE2 loop")
+add_test(NAME bench.alternate.quick
+         COMMAND ${CMAKE_COMMAND} -E env GRANMIX_BENCH_CORE=
+                 bash ${PROJECT_SOURCE_DIR}/scripts/bench_alternate.sh 2 "500 1 2" $<TARGET_FILE:bench_event>
+                 "$<TARGET_FILE:bench_event>|500 1 2 0 sse2")
+set_tests_properties(bench.alternate.quick PROPERTIES LABELS bench TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "ratio to the first: median [0-9.]+")
