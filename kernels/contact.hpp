@@ -449,16 +449,8 @@ struct TouchedAccelerations : ArraySum<TouchedAccelerations<PosView, SpeciesView
   /// Host backends: start the loads of the particle a few places ahead in the list (the touched
   /// particles are scattered; each has about ten arrays to read or write).
   KOKKOS_FORCEINLINE_FUNCTION void prefetch(const int i) const {
-    prefetch_line(&species(i));
-    prefetch_line(&vx(i));
-    prefetch_line(&vy(i));
-    prefetch_line(&vz(i));
-    prefetch_line<1>(&ax(i));
-    prefetch_line<1>(&ay(i));
-    prefetch_line<1>(&az(i));
-    prefetch_line<1>(&fx(i));
-    prefetch_line<1>(&fy(i));
-    prefetch_line<1>(&fz(i));
+    prefetch_element(i, species, vx, vy, vz);
+    prefetch_element<1>(i, ax, ay, az, fx, fy, fz);
   }
 
   KOKKOS_FORCEINLINE_FUNCTION void accelerate(const int i, double* ks) const {

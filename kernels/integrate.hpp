@@ -230,16 +230,8 @@ struct TouchedKick : ArraySum<TouchedKick<PosView, SpeciesView, MassView, MemSpa
   /// Host backends: start the loads of a particle a few places ahead in the list (the touched
   /// particles are scattered; each has ten arrays to read or write).
   KOKKOS_FORCEINLINE_FUNCTION void prefetch(const int i) const {
-    prefetch_line(&species(i));
-    prefetch_line(&ax(i));
-    prefetch_line(&ay(i));
-    prefetch_line(&az(i));
-    prefetch_line<1>(&vx(i));
-    prefetch_line<1>(&vy(i));
-    prefetch_line<1>(&vz(i));
-    prefetch_line<1>(&x(i));
-    prefetch_line<1>(&y(i));
-    prefetch_line<1>(&z(i));
+    prefetch_element(i, species, ax, ay, az);
+    prefetch_element<1>(i, vx, vy, vz, x, y, z);
   }
 
   KOKKOS_FORCEINLINE_FUNCTION void kick(const int i, double* sums) const {

@@ -413,6 +413,12 @@ KOKKOS_FORCEINLINE_FUNCTION void prefetch_line(const void* p) {
 #endif
 }
 
+/// prefetch_line<Write>() of element i of each of the Views (the touched passes' particles).
+template <int Write = 0, class... Views>
+KOKKOS_FORCEINLINE_FUNCTION void prefetch_element(const int i, const Views&... v) {
+  (prefetch_line<Write>(&v(i)), ...);
+}
+
 /// Doubles between two owner blocks' timers in TouchedLists::seconds (a cache line each).
 constexpr int kSecondsStride = 8;
 

@@ -21,6 +21,7 @@
 #include <emmintrin.h>
 #endif
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
+#define GRANMIX_EVENT_AVX512 1  // the AVX-512 pair-time loop, run where the CPU has it (engine.simd)
 // GCC 12's AVX-512 headers set their "undefined" vectors from themselves, which -W(maybe-)uninitialized
 // reports wherever the intrinsics inline (GCC bug 105593): not a finding about this code.
 #if !defined(__clang__)
@@ -74,8 +75,7 @@ double enskog_cpp_rate_T1(const core::Mixture& m, double n_total, double phi) {
   return rate;
 }
 
-#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__))
-#define GRANMIX_EVENT_AVX512 1
+#if defined(GRANMIX_EVENT_AVX512)
 /// Does this CPU (and the OS, which must save the zmm state) run AVX-512 F and DQ code?
 bool cpu_has_avx512() { return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq"); }
 
@@ -838,10 +838,11 @@ class EventEngine::Impl {
     __builtin_prefetch(&partner_count_[k]);
     __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
     if (!reference_) {
-      // and one level further: the partner's line and the heads of the 9 rows of cells around k
-      // (its event predicts from them). partner_[k] and k's cell are the loads just prefetched:
-      // only these prefetches wait for them. 256 000 particles: 1.03-1.05x (14 alternating
-      // rounds, 13 of them faster); 32 000 (in cache): 1.00x.
+      // and one level further: the partner's arrays and queue node, k's TC clock and queue node,
+      // and the heads of the 9 rows of cells around k (its event predicts from them).
+      // partner_[k] and k's cell are the loads just prefetched: only these prefetches wait for
+      // them (a further level, the partner's cell rows, ran at 0.91x). 256 000 particles:
+      // 1.035-1.047x for the partner line and rows, 1.069x for the rest; 32 000 (in cache): 1.00x.
       const std::int32_t q = partner_[k];
       if (q >= 0) {
         __builtin_prefetch(&p_[q]);

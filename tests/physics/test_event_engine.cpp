@@ -2,6 +2,7 @@
 // all-pairs reference, initial states, TC model and stall guard, driver and replicates.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -32,6 +33,16 @@ std::vector<std::string> simd_paths() {
   std::vector<std::string> p{"sse2"};
   if (granmix::engine::resolve_event_simd("auto") == "avx512") p.push_back("avx512");
   return p;
+}
+
+/// Index of the first collision where the logs differ in the pair or in the time by more than
+/// rel_tol x max(1, time) (0: any difference); a.size() when none does (the sizes must match).
+std::size_t first_differing_collision(const std::vector<granmix::engine::CollisionRecord>& a,
+                                      const std::vector<granmix::engine::CollisionRecord>& b, double rel_tol) {
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k].i != b[k].i || a[k].j != b[k].j || std::abs(a[k].time - b[k].time) > rel_tol * std::max(1.0, b[k].time))
+      return k;
+  return a.size();
 }
 
 Scene scene_for(const Mixture& m) {
@@ -181,12 +192,7 @@ void fast_matches_reference(bool rescale, const Mixture& mixture, std::int64_t N
     fast.advance_collisions(collisions);
     const auto& a = fast.collision_log();
     ASSERT_EQ(a.size(), b.size());
-    std::size_t first_diff = a.size();
-    for (std::size_t k = 0; k < a.size(); ++k)
-      if (a[k].i != b[k].i || a[k].j != b[k].j || std::abs(a[k].time - b[k].time) > 1e-9 * std::max(1.0, b[k].time)) {
-        first_diff = k;
-        break;
-      }
+    const std::size_t first_diff = first_differing_collision(a, b, 1e-9);
     EXPECT_EQ(first_diff, a.size()) << "first differing collision " << first_diff;
     EXPECT_GT(fast.events(), fast.collisions());  // the fast path also processed cell crossings
     EXPECT_GE(fast.min_gap(), -kOverlapTol);
@@ -235,12 +241,7 @@ TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
     logs.push_back(e.collision_log());
   }
   ASSERT_EQ(logs[0].size(), logs[1].size());
-  std::size_t first_diff = logs[0].size();
-  for (std::size_t k = 0; k < logs[0].size(); ++k)
-    if (logs[0][k].i != logs[1][k].i || logs[0][k].j != logs[1][k].j || logs[0][k].time != logs[1][k].time) {
-      first_diff = k;
-      break;
-    }
+  const std::size_t first_diff = first_differing_collision(logs[0], logs[1], 0.0);  // to the last bit
   EXPECT_EQ(first_diff, logs[0].size()) << "first differing collision " << first_diff;
 }
 
