@@ -842,7 +842,7 @@ class EventEngine::Impl {
       // and the heads of the 9 rows of cells around k (its event predicts from them).
       // partner_[k] and k's cell are the loads just prefetched: only these prefetches wait for
       // them (a further level, the partner's cell rows, ran at 0.91x). 256 000 particles:
-      // 1.035-1.047x for the partner line and rows, 1.069x for the rest; 32 000 (in cache): 1.00x.
+      // 1.030-1.047x for the partner line and rows, 1.069x for the rest; 32 000 (in cache): 1.00x.
       const std::int32_t q = partner_[k];
       if (q >= 0) {
         __builtin_prefetch(&p_[q]);
