@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/huge_pages.hpp"
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
 #include "granmix/engine/event_queue.hpp"
@@ -38,6 +39,10 @@
 namespace granmix::engine {
 
 namespace {
+/// The per-particle arrays: read at random places, so backed by huge pages where large (see
+/// core/huge_pages.hpp).
+template <class T>
+using BigVector = std::vector<T, core::HugePageAllocator<T>>;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kResortCpp = 10.0;  ///< re-sort the particles into cell order every 10 cpp (fast path)
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
@@ -922,9 +927,13 @@ class EventEngine::Impl {
     ++pair_coll_[std::min(a, b) * s_ + std::max(a, b)];
     if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), now_});
     predict_collision(i);
-    queue_.update(i, event_key(i));
+    const double ki = event_key(i);
+    queue_.prefetch_slot(ki);  // a random bucket of the window: its load overlaps j's prediction
     predict_collision(j);
-    queue_.update(j, event_key(j));
+    const double kj = event_key(j);
+    queue_.prefetch_slot(kj);
+    queue_.update(i, ki);
+    queue_.update(j, kj);
     update_temperature();
     if (rescale_ && KE_ < kRescaleBelow * KE_target_) rescale_velocities();
     else if (need_wrap_) {  // some particle drifted 100 box lengths: wrap everybody (fast path only)
@@ -1256,17 +1265,17 @@ class EventEngine::Impl {
   std::vector<std::vector<int>> layers_;
   std::vector<Stencil> cube_;                // cube_[r]: neighbour-cell table of [-r, r]^3
   std::vector<std::array<Stencil, 6>> face_;  // face_[r][2 d + (dir > 0)]: of the face layer
-  std::vector<std::int32_t> head_;
-  std::vector<std::int32_t> next_;  // link of particle j at next_[j + 1]; next_[0] = -1 (see gather())
-  std::vector<std::int16_t> lc_;
-  std::vector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
+  BigVector<std::int32_t> head_;
+  BigVector<std::int32_t> next_;  // link of particle j at next_[j + 1]; next_[0] = -1 (see gather())
+  BigVector<std::int16_t> lc_;
+  BigVector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
   std::uint64_t resort_every_ = 0, next_resort_ = std::numeric_limits<std::uint64_t>::max();
   bool need_wrap_ = false;
   // particles
-  std::vector<Particle> p_;  // one 64-byte cache line per particle
-  std::vector<std::uint32_t> partner_count_;
-  std::vector<double> coll_time_, last_coll_;
-  std::vector<std::int32_t> partner_;
+  BigVector<Particle> p_;  // one 64-byte cache line per particle
+  BigVector<std::uint32_t> partner_count_;
+  BigVector<double> coll_time_, last_coll_;
+  BigVector<std::int32_t> partner_;
   CalendarQueue queue_;  // one event key per particle: its collision or cell crossing
   std::vector<std::int32_t> cand_j_;  // candidate buffer of gather() / best_of_candidates()
   std::vector<std::uint8_t> cand_w_;

@@ -1,3 +1,4 @@
 granmix_add_unit_test(test_mixture test_mixture.cpp granmix_core)
 granmix_add_unit_test(test_scene test_scene.cpp granmix_io)
 granmix_add_unit_test(test_h5 test_h5.cpp granmix_io)
+granmix_add_unit_test(test_huge_pages test_huge_pages.cpp granmix_core)

@@ -25,6 +25,8 @@
 #include <limits>
 #include <vector>
 
+#include "granmix/core/huge_pages.hpp"
+
 namespace granmix::engine {
 
 class CalendarQueue {
@@ -43,6 +45,8 @@ class CalendarQueue {
     mask_ = nb - 1;
     head_.assign(static_cast<std::size_t>(nb_) + 1, -1);
     top_ = -1;
+    ahead_bucket_ = -1;
+    ahead_ = -1;
   }
   std::int32_t size() const { return static_cast<std::int32_t>(node_.size()); }
   /// The key of particle i (writing it is allowed only before rebuild()).
@@ -82,6 +86,7 @@ class CalendarQueue {
         }
         ++pops_;
         top_ = best;
+        prefetch_ahead();
         return best;
       }
       if (++empty > nb_) {  // the whole window is empty: every key is in the overflow list
@@ -114,11 +119,15 @@ class CalendarQueue {
   /// permutation and its inverse, and the id order of its kinetic sums, here: no transient arrays.
   std::int32_t& scratch(std::int32_t i, int word) {
     top_ = -1;
+    ahead_bucket_ = -1;
+    ahead_ = -1;
     return word == 0 ? node_[i].next : node_[i].prev;
   }
 
   /// Start loading particle i's node (an update of i reads and writes it).
   void prefetch(std::int32_t i) const { __builtin_prefetch(&node_[static_cast<std::size_t>(i)]); }
+  /// Start loading the bucket head an update to key t links into.
+  void prefetch_slot(double t) const { __builtin_prefetch(&head_[static_cast<std::size_t>(slot_of(t))]); }
 
   double width() const { return w_; }
   std::int64_t buckets() const { return nb_; }
@@ -173,6 +182,22 @@ class CalendarQueue {
     std::fill(head_.begin(), head_.end(), -1);
     for (std::int32_t i = size(); i-- > 0;) link(i);  // lists in ascending index order
     top_ = -1;
+    ahead_bucket_ = -1;
+    ahead_ = -1;
+  }
+
+  /// The bucket after the current one: one more node of its list started loading per search, so
+  /// its keys are in cache when it becomes current (the search chases its list, node after node:
+  /// at N = 256 000 that chain missed on every node). Only prefetches: a node that moved to another
+  /// list since leads the walk astray, never to a wrong result.
+  void prefetch_ahead() {
+    if (ahead_bucket_ != cur_ + 1) {
+      ahead_bucket_ = cur_ + 1;
+      ahead_ = head_[static_cast<std::size_t>((cur_ + 1) & mask_)];
+    } else if (ahead_ >= 0) {
+      ahead_ = node_[static_cast<std::size_t>(ahead_)].next;  // prefetched by the previous search
+    }
+    if (ahead_ >= 0) __builtin_prefetch(&node_[static_cast<std::size_t>(ahead_)]);
   }
 
   /// Once per revolution: keys per bucket far from kPerBucket -> relink with the measured rate.
@@ -220,14 +245,16 @@ class CalendarQueue {
     return false;
   }
 
-  std::vector<Node> node_;
-  std::vector<std::int32_t> head_;  ///< nb_ bucket lists, then the overflow list
+  std::vector<Node, core::HugePageAllocator<Node>> node_;  ///< read at random: huge pages where large
+  std::vector<std::int32_t, core::HugePageAllocator<std::int32_t>> head_;  ///< nb_ bucket lists, then the overflow list
   std::int64_t nb_ = 1, mask_ = 0;
   std::int64_t cur_ = 0;              ///< absolute bucket number of the current bucket
   std::int64_t redistribute_at_ = 1;  ///< cur_ at the next redistribution of the overflow list
   double w_ = 1.0, inv_w_ = 1.0;
   std::uint64_t pops_ = 0;  ///< top() searches since the last revolution
   std::int32_t top_ = -1;   ///< cached top(), -1 when unknown
+  std::int64_t ahead_bucket_ = -1;  ///< the bucket prefetch_ahead() walks
+  std::int32_t ahead_ = -1;         ///< its node prefetched last (-1: none, or the list's end)
 };
 
 }  // namespace granmix::engine
