@@ -843,6 +843,16 @@ class EventEngine::Impl {
     __builtin_prefetch(&partner_count_[k]);
     __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
     if (!reference_) {
+      // the one after it (a guess: the second key of the bucket searched), so that its loads
+      // below, one event later, find these lines
+      const std::int32_t k2 = queue_.second_hint();
+      if (k2 >= 0) {
+        __builtin_prefetch(&p_[k2]);
+        __builtin_prefetch(&partner_[k2]);
+        __builtin_prefetch(&coll_time_[k2]);
+        __builtin_prefetch(&partner_count_[k2]);
+        __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k2)]);
+      }
       // and one level further: the partner's arrays and queue node, k's TC clock and queue node,
       // and the heads of the 9 rows of cells around k (its event predicts from them).
       // partner_[k] and k's cell are the loads just prefetched: only these prefetches wait for

@@ -47,6 +47,7 @@ class CalendarQueue {
     top_ = -1;
     ahead_bucket_ = -1;
     ahead_ = -1;
+    second_ = -1;
   }
   std::int32_t size() const { return static_cast<std::int32_t>(node_.size()); }
   /// The key of particle i (writing it is allowed only before rebuild()).
@@ -75,17 +76,23 @@ class CalendarQueue {
     for (;;) {
       const std::int32_t h = head_[static_cast<std::size_t>(cur_ & mask_)];
       if (h >= 0) {
-        std::int32_t best = h;
-        double bk = node_[h].key;
+        std::int32_t best = h, second = -1;
+        double bk = node_[h].key, sk = std::numeric_limits<double>::infinity();
         for (std::int32_t j = node_[h].next; j >= 0; j = node_[j].next) {
           const double k = node_[j].key;
           if (k < bk || (k == bk && j < best)) {
+            second = best;
+            sk = bk;
             best = j;
             bk = k;
+          } else if (k < sk) {
+            second = j;
+            sk = k;
           }
         }
         ++pops_;
         top_ = best;
+        second_ = second;
         prefetch_ahead();
         return best;
       }
@@ -121,11 +128,15 @@ class CalendarQueue {
     top_ = -1;
     ahead_bucket_ = -1;
     ahead_ = -1;
+    second_ = -1;
     return word == 0 ? node_[i].next : node_[i].prev;
   }
 
   /// Start loading particle i's node (an update of i reads and writes it).
   void prefetch(std::int32_t i) const { __builtin_prefetch(&node_[static_cast<std::size_t>(i)]); }
+  /// A guess at the particle after top(): the second smallest key of the bucket top() last searched
+  /// (-1 if it held one key). Only a hint for prefetching: a key set meanwhile may come first.
+  std::int32_t second_hint() const { return second_; }
   /// Start loading the bucket head an update to key t links into.
   void prefetch_slot(double t) const { __builtin_prefetch(&head_[static_cast<std::size_t>(slot_of(t))]); }
 
@@ -184,6 +195,7 @@ class CalendarQueue {
     top_ = -1;
     ahead_bucket_ = -1;
     ahead_ = -1;
+    second_ = -1;
   }
 
   /// The bucket after the current one: one more node of its list started loading per search, so
@@ -253,6 +265,7 @@ class CalendarQueue {
   double w_ = 1.0, inv_w_ = 1.0;
   std::uint64_t pops_ = 0;  ///< top() searches since the last revolution
   std::int32_t top_ = -1;   ///< cached top(), -1 when unknown
+  std::int32_t second_ = -1;  ///< second_hint()
   std::int64_t ahead_bucket_ = -1;  ///< the bucket prefetch_ahead() walks
   std::int32_t ahead_ = -1;         ///< its node prefetched last (-1: none, or the list's end)
 };
