@@ -618,12 +618,15 @@ class EventEngine::Impl {
     std::size_t k = 0;
 #if defined(GRANMIX_EVENT_AVX512)
     if (avx512_) {
-      // pad to a multiple of 8 with i itself (wrap code "no wrap": its pair time is kNever)
+      // pad to a multiple of 8 with i itself (wrap code "no wrap": its pair time is kNever): eight
+      // entries written whatever the count (constant stores, no loop on it)
       const std::size_t n8 = (ncand_ + 7) & ~static_cast<std::size_t>(7);
-      if (n8 > cand_j_.size()) grow_candidates(n8);
-      for (std::size_t q = ncand_; q < n8; ++q) {
-        cand_j_[q] = i;
-        cand_w_[q] = 0x15;
+      if (ncand_ + 8 > cand_j_.size()) grow_candidates(ncand_ + 8);
+      std::int32_t* cj = cand_j_.data() + ncand_;
+      std::uint8_t* cw = cand_w_.data() + ncand_;
+      for (int q = 0; q < 8; ++q) {
+        cj[q] = i;
+        cw[q] = 0x15;
       }
       best_of_eight_avx512(p_.data(), cand_j_.data(), cand_w_.data(), n8, a, sg, s_, L_, best, bp);
       ncand_ = 0;
