@@ -840,26 +840,17 @@ class EventEngine::Impl {
     }
     // the next event's particle: start its (random, usually missing) loads now
     const std::int32_t k = queue_.top();
-    __builtin_prefetch(&p_[k]);
-    __builtin_prefetch(&partner_[k]);
-    __builtin_prefetch(&coll_time_[k]);
-    __builtin_prefetch(&partner_count_[k]);
-    __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
+    prefetch_event_lines(k);
     if (!reference_) {
-      // the one after it (a guess: the second key of the bucket searched), so that its loads
-      // below, one event later, find these lines
+      // the one after it (a guess: the second key of the bucket searched), so that the loads
+      // below, one event later, find its lines (256 000 particles: 1.038-1.050x)
       const std::int32_t k2 = queue_.second_hint();
-      if (k2 >= 0) {
-        __builtin_prefetch(&p_[k2]);
-        __builtin_prefetch(&partner_[k2]);
-        __builtin_prefetch(&coll_time_[k2]);
-        __builtin_prefetch(&partner_count_[k2]);
-        __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k2)]);
-      }
+      if (k2 >= 0) prefetch_event_lines(k2);
       // and one level further: the partner's arrays and queue node, k's TC clock and queue node,
       // and the heads of the 9 rows of cells around k (its event predicts from them).
-      // partner_[k] and k's cell are the loads just prefetched: only these prefetches wait for
-      // them (a further level, the partner's cell rows, ran at 0.91x). 256 000 particles:
+      // partner_[k] and k's cell are loads prefetched just now (or one event ago, where k was
+      // the guess): only these prefetches wait for them (a further level, the partner's cell
+      // rows, ran at 0.91x, and 0.96x prefetched at the collision itself). 256 000 particles:
       // 1.030-1.047x for the partner line and rows, 1.069x for the rest; 32 000 (in cache): 1.00x.
       const std::int32_t q = partner_[k];
       if (q >= 0) {
@@ -883,6 +874,16 @@ class EventEngine::Impl {
         }
       }
     }
+  }
+
+  /// Start loading what particle k's event reads first: its line, partner, collision time,
+  /// partner count and cell.
+  void prefetch_event_lines(std::int32_t k) const {
+    __builtin_prefetch(&p_[k]);
+    __builtin_prefetch(&partner_[k]);
+    __builtin_prefetch(&coll_time_[k]);
+    __builtin_prefetch(&partner_count_[k]);
+    __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
   }
 
   void cell_crossing(std::int32_t i) {

@@ -45,6 +45,13 @@ std::size_t first_differing_collision(const std::vector<granmix::engine::Collisi
   return a.size();
 }
 
+/// Runs e for n collisions with its collision log on; returns the log.
+const std::vector<granmix::engine::CollisionRecord>& logged_run(EventEngine& e, std::uint64_t n) {
+  e.record_collisions(true);
+  e.advance_collisions(n);
+  return e.collision_log();
+}
+
 Scene scene_for(const Mixture& m) {
   Scene s;
   s.mixture = m;
@@ -178,9 +185,7 @@ void fast_matches_reference(bool rescale, const Mixture& mixture, std::int64_t N
   es_ref.reference = true;
   EventEngine ref(sc.mixture, es_ref, sc.run, init);
   ASSERT_EQ(ref.cells_per_side(), 0);
-  ref.record_collisions(true);
-  ref.advance_collisions(collisions);
-  const auto& b = ref.collision_log();
+  const auto& b = logged_run(ref, collisions);
   EXPECT_GE(ref.min_gap(), -kOverlapTol);
   for (const std::string& simd : simd_paths()) {
     SCOPED_TRACE("engine.simd = " + simd);
@@ -188,9 +193,7 @@ void fast_matches_reference(bool rescale, const Mixture& mixture, std::int64_t N
     es.simd = simd;
     EventEngine fast(sc.mixture, es, sc.run, init);
     ASSERT_GT(fast.cells_per_side(), 0);
-    fast.record_collisions(true);
-    fast.advance_collisions(collisions);
-    const auto& a = fast.collision_log();
+    const auto& a = logged_run(fast, collisions);
     ASSERT_EQ(a.size(), b.size());
     const std::size_t first_diff = first_differing_collision(a, b, 1e-9);
     EXPECT_EQ(first_diff, a.size()) << "first differing collision " << first_diff;
@@ -236,9 +239,7 @@ TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
     auto es = sc.engine;
     es.simd = simd;
     EventEngine e(m, es, sc.run, init);
-    e.record_collisions(true);
-    e.advance_collisions(200000);
-    logs.push_back(e.collision_log());
+    logs.push_back(logged_run(e, 200000));
   }
   ASSERT_EQ(logs[0].size(), logs[1].size());
   const std::size_t first_diff = first_differing_collision(logs[0], logs[1], 0.0);  // to the last bit

@@ -44,10 +44,7 @@ class CalendarQueue {
     nb_ = nb;
     mask_ = nb - 1;
     head_.assign(static_cast<std::size_t>(nb_) + 1, -1);
-    top_ = -1;
-    ahead_bucket_ = -1;
-    ahead_ = -1;
-    second_ = -1;
+    forget_cached();
   }
   std::int32_t size() const { return static_cast<std::int32_t>(node_.size()); }
   /// The key of particle i (writing it is allowed only before rebuild()).
@@ -125,10 +122,7 @@ class CalendarQueue {
   /// the links may be overwritten meanwhile; keys are kept). The event engine keeps a resort's
   /// permutation and its inverse, and the id order of its kinetic sums, here: no transient arrays.
   std::int32_t& scratch(std::int32_t i, int word) {
-    top_ = -1;
-    ahead_bucket_ = -1;
-    ahead_ = -1;
-    second_ = -1;
+    forget_cached();
     return word == 0 ? node_[i].next : node_[i].prev;
   }
 
@@ -192,6 +186,12 @@ class CalendarQueue {
     pops_ = 0;
     std::fill(head_.begin(), head_.end(), -1);
     for (std::int32_t i = size(); i-- > 0;) link(i);  // lists in ascending index order
+    forget_cached();
+  }
+
+  /// Drops the cached top() and the look-ahead hints (their node indices mean nothing once the
+  /// links are relinked, lent as scratch or resized).
+  void forget_cached() {
     top_ = -1;
     ahead_bucket_ = -1;
     ahead_ = -1;
