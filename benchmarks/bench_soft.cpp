@@ -2,8 +2,13 @@
 // Scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
 // Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
-//                   [--shells 4] [--mode-calls 20] [--space auto|default|serial]
+//                   [--shells 4] [--mode-calls 20] [--space auto|default|serial|compare]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
+// --space compare: one engine on Serial (one thread) and one on the default space (its threads),
+// from the same initial state, stepped in alternation (`steps` on each, `repeat` rounds), so both
+// see the same spells of this shared machine; prints each round's default/Serial ratio, their
+// median and each engine's median rate (issue #5's "2 threads at least 1.7x one thread").
+// Both engines are held at once, so the peak RSS figures are those of the two together.
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
 // equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
 // the part above the RSS the process had before the engine was made, which at small N is mostly
@@ -129,7 +134,52 @@ int main(int argc, char** argv) {
   
     };
 #if defined(KOKKOS_ENABLE_SERIAL)
-    if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N))) {
+    if (space == "compare") {
+      using Default = Kokkos::DefaultExecutionSpace;
+      granmix::engine::SoftEngine<Kokkos::Serial> one(sc, box, 1);
+      granmix::engine::SoftEngine<Default> many(sc, box, 1);
+      one.step_n(static_cast<std::uint64_t>(warmup));
+      many.step_n(static_cast<std::uint64_t>(warmup));
+      auto rate = [&](auto& e) {
+        Kokkos::fence();
+        const auto t0 = std::chrono::steady_clock::now();
+        e.step_n(static_cast<std::uint64_t>(steps));
+        Kokkos::fence();
+        return static_cast<double>(N) * steps / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      };
+      std::vector<double> r1, rp, ratio;
+      std::string rounds;
+      for (long r = 0; r < repeat; ++r) {
+        // Alternate which engine goes first, so a spell that changes mid-round favours neither.
+        double a, b;
+        if (r % 2 == 0) {
+          a = rate(one);
+          b = rate(many);
+        } else {
+          b = rate(many);
+          a = rate(one);
+        }
+        r1.push_back(a);
+        rp.push_back(b);
+        ratio.push_back(b / a);
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "%s%.3f", r ? ", " : "", b / a);
+        rounds += buf;
+      }
+      auto median = [](std::vector<double> v) {
+        std::sort(v.begin(), v.end());
+        const std::size_t n = v.size();
+        return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+      };
+      const auto st = many.stats();
+      std::printf(
+          "{\"bench\": \"soft_threads\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, "
+          "\"steps\": %ld, \"rounds\": %ld, \"serial_particle_steps_per_second\": %.4g, "
+          "\"threads_particle_steps_per_second\": %.4g, \"ratio_median\": %.3f, \"ratio_min\": %.3f, "
+          "\"ratio_max\": %.3f, \"ratios\": [%s]}\n",
+          N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, median(r1), median(rp), median(ratio),
+          *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()), rounds.c_str());
+    } else if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N))) {
       run(Kokkos::Serial());
     } else {
       run(Kokkos::DefaultExecutionSpace());
