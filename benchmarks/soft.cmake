@@ -19,3 +19,8 @@ add_test(NAME bench.kernel_timer.quick
                  $<TARGET_FILE:bench_soft> --N 2000 --steps 50 --warmup 10 --repeat 1 --kokkos-threads=1)
 set_tests_properties(bench.kernel_timer.quick PROPERTIES LABELS bench TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "us/call  granmix::soft::pair_forces")
+# The in-process threads-against-Serial comparison (--space compare), tiny, on 2 threads.
+add_test(NAME bench.bench_soft_compare.quick
+         COMMAND $<TARGET_FILE:bench_soft> --N 4000 --steps 20 --warmup 5 --repeat 2 --space compare --kokkos-threads=2)
+set_tests_properties(bench.bench_soft_compare.quick PROPERTIES LABELS bench TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "\"bench\": \"soft_threads\".*\"ratio_median\": [0-9]")
