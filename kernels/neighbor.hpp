@@ -651,7 +651,11 @@ void build_pair_list(const ExecSpace& exec, const PosView& x, const PosView& y, 
                                                                static_cast<int>(pl.scan_j.extent(0)), inv_w};
       Kokkos::deep_copy(exec, pl.cursor, 0);
       Kokkos::deep_copy(exec, pl.spilled, 0);
-      Kokkos::parallel_for("granmix::soft::pair_scan", Kokkos::RangePolicy<ExecSpace>(exec, 0, C), f);
+      // Dynamic schedule: a chunk of large particles costs many times one of small ones (size
+      // ratio 3: the bin order puts each class in one contiguous range, so a static split gave
+      // one thread the large class and the other the small one).
+      Kokkos::parallel_for("granmix::soft::pair_scan",
+                           Kokkos::RangePolicy<ExecSpace, Kokkos::Schedule<Kokkos::Dynamic>>(exec, 0, C), f);
       exec.fence();
       if (pl.spilled.data()[0] != 0) break;  // host memory: read directly
       const int total = pl.cursor.data()[0];
