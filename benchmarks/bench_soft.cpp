@@ -3,12 +3,15 @@
 // engine.overlap = 0.01, engine.steps_per_contact = 50, run.rescale = false.
 // Usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]
 //                   [--shells 4] [--mode-calls 20] [--space auto|default|serial|compare]
+//                   [--versus-skin S]
 //                   [Kokkos flags, e.g. --kokkos-threads=1]
 // --space compare: one engine on Serial (one thread) and one on the default space (its threads),
 // from the same initial state, stepped in alternation (`steps` on each, `repeat` rounds), so both
 // see the same spells of this shared machine; prints each round's default/Serial ratio, their
 // median and each engine's median rate (issue #5's "2 threads at least 1.7x one thread").
-// Both engines are held at once, so the peak RSS figures are those of the two together.
+// --versus-skin S: the same alternation with two engines on the chosen space, the first with
+// the scene's skin (--skin or the default), the second with engine.skin = S.
+// Both engines are held at once in either mode (no peak RSS figure is printed for them).
 // Prints particle-steps per second (median of the repeats), per thread, the hard-sphere-
 // equivalent collisions per second, list rebuilds, and the peak RSS per particle (VmHWM / N, and
 // the part above the RSS the process had before the engine was made, which at small N is mostly
@@ -55,6 +58,7 @@ int main(int argc, char** argv) {
   {
     long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
     double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
+    double skin2 = -1.0;                   // --versus-skin (> 0: compare two skins)
     std::string space = "auto";  // auto: as make_soft_engine; default: Kokkos's default space; serial
     for (int i = 1; i + 1 < argc; ++i) {
       if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
@@ -63,6 +67,7 @@ int main(int argc, char** argv) {
       else if (!std::strcmp(argv[i], "--warmup")) warmup = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--skin")) skin = std::atof(argv[++i]);
+      else if (!std::strcmp(argv[i], "--versus-skin")) skin2 = std::atof(argv[++i]);
       else if (!std::strcmp(argv[i], "--shells")) shells = std::atol(argv[++i]);
       else if (!std::strcmp(argv[i], "--mode-calls")) mode_calls = std::max(1L, std::atol(argv[++i]));
       else if (!std::strcmp(argv[i], "--space")) space = argv[++i];
@@ -133,13 +138,11 @@ int main(int argc, char** argv) {
           recorder.vectors().size(), t_dev, t_snap, sink / (2.0 * mode_calls));
   
     };
-#if defined(KOKKOS_ENABLE_SERIAL)
-    if (space == "compare") {
-      using Default = Kokkos::DefaultExecutionSpace;
-      granmix::engine::SoftEngine<Kokkos::Serial> one(sc, box, 1);
-      granmix::engine::SoftEngine<Default> many(sc, box, 1);
-      one.step_n(static_cast<std::uint64_t>(warmup));
-      many.step_n(static_cast<std::uint64_t>(warmup));
+    // Two engines stepped in alternation (see --space compare and --versus-skin): the ratio of
+    // the second's rate to the first's in each round, their median and each engine's median.
+    auto alternate = [&](auto& first, auto& second, const char* bench, const char* first_key, const char* second_key) {
+      first.step_n(static_cast<std::uint64_t>(warmup));
+      second.step_n(static_cast<std::uint64_t>(warmup));
       auto rate = [&](auto& e) {
         Kokkos::fence();
         const auto t0 = std::chrono::steady_clock::now();
@@ -147,20 +150,20 @@ int main(int argc, char** argv) {
         Kokkos::fence();
         return static_cast<double>(N) * steps / std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       };
-      std::vector<double> r1, rp, ratio;
+      std::vector<double> r1, r2, ratio;
       std::string rounds;
       for (long r = 0; r < repeat; ++r) {
         // Alternate which engine goes first, so a spell that changes mid-round favours neither.
         double a, b;
         if (r % 2 == 0) {
-          a = rate(one);
-          b = rate(many);
+          a = rate(first);
+          b = rate(second);
         } else {
-          b = rate(many);
-          a = rate(one);
+          b = rate(second);
+          a = rate(first);
         }
         r1.push_back(a);
-        rp.push_back(b);
+        r2.push_back(b);
         ratio.push_back(b / a);
         char buf[64];
         std::snprintf(buf, sizeof buf, "%s%.3f", r ? ", " : "", b / a);
@@ -171,21 +174,53 @@ int main(int argc, char** argv) {
         const std::size_t n = v.size();
         return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
       };
-      const auto st = many.stats();
+      const auto st1 = first.stats();
+      const auto st2 = second.stats();
       std::printf(
-          "{\"bench\": \"soft_threads\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, "
-          "\"steps\": %ld, \"rounds\": %ld, \"serial_particle_steps_per_second\": %.4g, "
-          "\"threads_particle_steps_per_second\": %.4g, \"ratio_median\": %.3f, \"ratio_min\": %.3f, "
-          "\"ratio_max\": %.3f, \"ratios\": [%s]}\n",
-          N, size_ratio, st.backend.c_str(), st.threads, steps, repeat, median(r1), median(rp), median(ratio),
-          *std::min_element(ratio.begin(), ratio.end()), *std::max_element(ratio.begin(), ratio.end()), rounds.c_str());
-    } else if (space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N))) {
+          "{\"bench\": \"%s\", \"N\": %ld, \"size_ratio\": %g, \"backend\": \"%s\", \"threads\": %d, "
+          "\"steps\": %ld, \"rounds\": %ld, \"%s_particle_steps_per_second\": %.4g, "
+          "\"%s_particle_steps_per_second\": %.4g, \"ratio_median\": %.3f, \"ratio_min\": %.3f, "
+          "\"ratio_max\": %.3f, \"ratios\": [%s], \"list_builds\": [%llu, %llu], "
+          "\"list_pairs_per_particle\": [%.3g, %.3g]}\n",
+          bench, N, size_ratio, st2.backend.c_str(), st2.threads, steps, repeat, first_key, median(r1), second_key,
+          median(r2), median(ratio), *std::min_element(ratio.begin(), ratio.end()),
+          *std::max_element(ratio.begin(), ratio.end()), rounds.c_str(),
+          static_cast<unsigned long long>(st1.list_builds), static_cast<unsigned long long>(st2.list_builds),
+          static_cast<double>(st1.list_pairs) / N, static_cast<double>(st2.list_pairs) / N);
+    };
+    auto versus_skin = [&](auto tag) {
+      using Space = decltype(tag);
+      granmix::core::Scene other = sc;
+      other.engine.skin = skin2;
+      granmix::engine::SoftEngine<Space> first(sc, box, 1);
+      granmix::engine::SoftEngine<Space> second(other, box, 1);
+      char key[64];
+      std::snprintf(key, sizeof key, "skin_%g", skin2);
+      char key1[64];
+      std::snprintf(key1, sizeof key1, "skin_%g", sc.engine.skin);
+      alternate(first, second, "soft_skin", key1, key);
+    };
+#if defined(KOKKOS_ENABLE_SERIAL)
+    const bool serial = space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N));
+    if (space == "compare") {
+      granmix::engine::SoftEngine<Kokkos::Serial> one(sc, box, 1);
+      granmix::engine::SoftEngine<Kokkos::DefaultExecutionSpace> many(sc, box, 1);
+      alternate(one, many, "soft_threads", "serial", "threads");
+    } else if (skin2 > 0) {
+      if (serial)
+        versus_skin(Kokkos::Serial());
+      else
+        versus_skin(Kokkos::DefaultExecutionSpace());
+    } else if (serial) {
       run(Kokkos::Serial());
     } else {
       run(Kokkos::DefaultExecutionSpace());
     }
 #else
-    run(Kokkos::DefaultExecutionSpace());
+    if (skin2 > 0)
+      versus_skin(Kokkos::DefaultExecutionSpace());
+    else
+      run(Kokkos::DefaultExecutionSpace());
 #endif
   }
   Kokkos::finalize();
