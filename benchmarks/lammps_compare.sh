@@ -2,7 +2,7 @@
 # Soft-sphere throughput: granmix against LAMMPS (Debian's package, pair gran/hooke, 1 MPI rank)
 # on the scene of issue #5: x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = R, alpha = 0.9, phi = 0.2,
 # overlap 0.01 (k = 3T/(0.01 sigma12)^2 at T = 1), dt = shortest contact time / 50, no rescaling,
-# smooth spheres (no tangential force), skin 0.3 sigma_min.
+# smooth spheres (no tangential force), skin 0.3 sigma12 (granmix's default).
 # Installs Debian's lammps package when missing. Prints particle-steps per second of both and the ratio,
 # measured in the same run of this script, one after the other (quote what else was running).
 # Usage: benchmarks/lammps_compare.sh [N=32768] [R=1] [STEPS=2000] [THREADS=1]
@@ -33,7 +33,7 @@ beta = -math.log(alpha) / math.sqrt(math.pi**2 + math.log(alpha)**2)
 m12 = m1 * m2 / (m1 + m2)
 gamma = 2 * beta * math.sqrt(k / m12)
 tc = min(math.pi / (math.sqrt(k / m) * math.sqrt(1 - beta**2)) for m in (m1 / 2, m2 / 2, m12))
-print(L, k, gamma, tc / 50, 0.3 * min(s1, s2))
+print(L, k, gamma, tc / 50, 0.3 * s12)
 PY
 )
 cat > "$WORK/in.gran" <<LMP

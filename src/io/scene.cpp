@@ -52,7 +52,7 @@ const std::vector<KeyInfo> kKeys = {
     {"engine", "simd", "string", "event engine: pair-time loop \"auto\" (the widest this CPU runs), \"avx512\" or \"sse2\"; bitwise the same results; default \"auto\""},
     {"engine", "overlap", "float", "soft engine: target overlap delta/sigma12 at sqrt(3T/mu_ij), (0, 0.1]; default 0.005"},
     {"engine", "steps_per_contact", "integer", "soft engine: time steps per shortest contact time, [10, 100000]; default 50"},
-    {"engine", "skin", "float", "soft engine: Verlet skin in units of the smallest diameter, (0, 2]; default 0.3"},
+    {"engine", "skin", "float", "soft engine: Verlet skin in units of sigma12 (the diameter for one species), (0, 2]; default 0.3"},
     {"engine", "overlap_limit", "float", "soft engine: stop when an overlap exceeds this multiple of the target, > 1; default 10"},
     {"run", "cpp", "float", "run length in collisions per particle after equilibration, > 0; default 100"},
     {"run", "seed", "integer", "RNG seed of the initial state (replicate r uses seed + r), >= 0; default 1"},

@@ -25,7 +25,7 @@ struct EngineSettings {
   // soft-sphere engine
   double overlap = 0.005;          ///< (default from the run-time-against-error table, README) largest overlap delta/sigma12 of an undamped head-on collision at sqrt(3T/mu_ij)
   int steps_per_contact = 50;      ///< time step = shortest pair contact time / steps_per_contact
-  double skin = 0.3;               ///< Verlet skin in units of sigma_min
+  double skin = 0.3;               ///< Verlet skin in units of sigma12 (Mixture::sigma_ref)
   double overlap_limit = 10.0;     ///< stop when an overlap exceeds this multiple of the target
 };
 

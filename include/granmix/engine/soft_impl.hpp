@@ -304,9 +304,12 @@ class SoftEngine final : public SoftEngineBase {
     if (!(T0_ > 0) || !std::isfinite(T0_)) throw core::InputError("soft engine: the initial temperature must be positive and finite");
     target_overlap_ = e.overlap;
     k_ = physics::stiffness_for_overlap(T0_, e.overlap, m.sigma_ref());
-    double sigma_min = m.diameter[0];
-    for (double d : m.diameter) sigma_min = std::min(sigma_min, d);
-    skin_ = e.skin * sigma_min;
+    // The skin in units of sigma12, the length the time step scales with (k from the overlap at
+    // sigma12): a particle's travel per step is then the same fraction of the skin at any size
+    // ratio, and so is the number of steps between list builds. In units of the smallest
+    // diameter (as before 2026-12-21), size ratio 3 rebuilt twice as often as size ratio 1 and
+    // ran 1.17x slower than with 0.3 sigma12 (bench_soft --versus-skin, README).
+    skin_ = e.skin * m.sigma_ref();
     double tc_min = 1e300;
     pairs_.sigma = Kokkos::View<double**, Mem>("granmix::soft::pair_sigma", S_, S_);
     pairs_.k = Kokkos::View<double**, Mem>("granmix::soft::pair_k", S_, S_);
