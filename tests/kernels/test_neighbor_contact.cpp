@@ -634,3 +634,39 @@ TEST(SoftKernels, OwnerBlocksFollowMeasuredSpeed) {
   const auto d = balance_blocks({0, 1, 2, 3}, {1.0, 1.0, 100.0});
   EXPECT_EQ(d, (std::vector<int>{0, 1, 2, 3}));
 }
+
+// engine.skin is in units of sigma12 (Mixture::sigma_ref), the length the time step scales
+// with: at size ratio 3 (sigma12 = 2 sigma2) the engine's list right after setup holds exactly the
+// pairs within sigma_ij + 0.3 sigma12, counted here by brute force over the snapshot (bounds at
+// 1 -/+ 1e-12 of the cutoff cover the rounding of the two distance computations; a pair that
+// close to its cutoff is rare, so the bounds are normally equal). The same count with the skin
+// in units of sigma_min (sigma2, the unit before 2026-12-21) is far smaller, so the test tells
+// the two apart (checked below).
+TEST(SoftKernels, EngineSkinIsInSigma12) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9);
+  sc.engine.kind = "soft";
+  sc.engine.skin = 0.3;
+  sc.run.rescale = false;
+  const auto box = granmix::core::box_for_count(sc.mixture, 2000);
+  granmix::engine::SoftEngine<TestExecSpace> e(sc, box, 5);
+  const auto s = e.snapshot();
+  const auto& m = sc.mixture;
+  auto count = [&](double skin, double rel) {
+    std::uint64_t n = 0;
+    for (std::size_t i = 0; i < s.size(); ++i)
+      for (std::size_t j = i + 1; j < s.size(); ++j) {
+        const double rx = mi(s.x[i] - s.x[j], s.L), ry = mi(s.y[i] - s.y[j], s.L), rz = mi(s.z[i] - s.z[j], s.L);
+        const double cut = (m.sigma_ij(s.species[i], s.species[j]) + skin) * rel;
+        n += rx * rx + ry * ry + rz * rz < cut * cut ? 1 : 0;
+      }
+    return n;
+  };
+  const double sigma12 = m.sigma_ij(0, 1);
+  ASSERT_DOUBLE_EQ(sigma12, 2.0);
+  const std::uint64_t lo = count(0.3 * sigma12, 1.0 - 1e-12), hi = count(0.3 * sigma12, 1.0 + 1e-12);
+  const std::uint64_t pairs = e.stats().list_pairs;
+  EXPECT_GE(pairs, lo);
+  EXPECT_LE(pairs, hi);
+  EXPECT_LT(count(0.3 * 1.0, 1.0 + 1e-12), lo * 3 / 4);  // sigma_min units: clearly fewer pairs
+}
