@@ -307,8 +307,8 @@ class SoftEngine final : public SoftEngineBase {
     // The skin in units of sigma12, the length the time step scales with (k from the overlap at
     // sigma12): a particle's travel per step is then the same fraction of the skin at any size
     // ratio, and so is the number of steps between list builds. In units of the smallest
-    // diameter (as before 2026-12-21), size ratio 3 rebuilt twice as often as size ratio 1 and
-    // ran 1.17x slower than with 0.3 sigma12 (bench_soft --versus-skin, README).
+    // diameter (as before 2026-12-21), size ratio 3 rebuilt twice as often as size ratio 1;
+    // 0.3 sigma12 runs 1.19x as fast there as 0.3 sigma_min did (bench_soft --versus-skin, README).
     skin_ = e.skin * m.sigma_ref();
     double tc_min = 1e300;
     pairs_.sigma = Kokkos::View<double**, Mem>("granmix::soft::pair_sigma", S_, S_);
