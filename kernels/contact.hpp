@@ -49,7 +49,9 @@ enum class StepPath { kAuto, kFlat };
 /// per work item.
 template <class PosView, class SpeciesView, class MemSpace, bool Atomic = true>
 struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>> {
-  /// Host backends: the partner's position is prefetched this many pairs ahead.
+  /// Host backends: both particles' positions are prefetched this many pairs ahead (the first
+  /// one too: a bucket's pairs visit the rows in order but sparsely, a new line each time at
+  /// N = 262 144, which the hardware prefetcher does not follow).
   static constexpr int kPrefetchPairs = 16;
   PosView x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
@@ -112,7 +114,10 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const double hb = h_bound;
     for (int p = p0; p < p1; ++p) {
       if (p + kPrefetchPairs < p1) {
-        const int jn = ps[p + kPrefetchPairs];
+        const int in = pf[p + kPrefetchPairs], jn = ps[p + kPrefetchPairs];
+        prefetch_line(px + in);
+        prefetch_line(py + in);
+        prefetch_line(pz + in);
         prefetch_line(px + jn);
         prefetch_line(py + jn);
         prefetch_line(pz + jn);
