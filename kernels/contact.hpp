@@ -53,6 +53,9 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   /// one too: a bucket's pairs visit the rows in order but sparsely, a new line each time at
   /// N = 262 144, which the hardware prefetcher does not follow).
   static constexpr int kPrefetchPairs = 16;
+  /// Host backends: the pairs the far test keeps are buffered this many at a time, and each
+  /// one's lines are prefetched this many kept pairs ahead.
+  static constexpr int kNearBuffer = 64, kNearAhead = 4;
   PosView x, y, z, vx, vy, vz, ax, ay, az, fx, fy, fz;
   SpeciesView species;
   PairTables<MemSpace> pairs;
@@ -112,6 +115,33 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const int* KOKKOS_RESTRICT psp = species.data();
     const float* KOKKOS_RESTRICT pup = sigma_up.data();
     const double hb = h_bound;
+#if !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__)
+    // Host backends: the far test keeps few pairs; they go to a buffer and run afterwards in the
+    // same order (so every sum is bitwise the same), each pair's species, velocity, acceleration
+    // and force lines prefetched kNearAhead kept pairs before its turn: run one by one, pair()
+    // waited for those loads (most of its samples in perf at N = 262 144).
+    int keep[kNearBuffer];
+    double kr[kNearBuffer][4];
+    int n = 0;
+    auto flush = [&]() {
+      for (int q = 0; q < n; ++q) {
+        if (q + kNearAhead < n) {
+          const int a = pf[keep[q + kNearAhead]], b = ps[keep[q + kNearAhead]];
+          prefetch_line(psp + a);
+          prefetch_line(psp + b);
+          prefetch_element(a, vx, vy, vz, ax, ay, az);
+          prefetch_element(b, vx, vy, vz, ax, ay, az);
+          prefetch_element<1>(a, fx, fy, fz);
+          prefetch_element<1>(b, fx, fy, fz);
+        }
+        const int i = pf[keep[q]], j = ps[keep[q]];
+        const int si = psp[i], sj = psp[j];
+        pair(i, j, si, sj, pairs.sigma(si, sj), kr[q][0], kr[q][1], kr[q][2], kr[q][3], t, sums, energy_sum,
+             virial_sum, worst);
+      }
+      n = 0;
+    };
+#endif
     for (int p = p0; p < p1; ++p) {
       if (p + kPrefetchPairs < p1) {
         const int in = pf[p + kPrefetchPairs], jn = ps[p + kPrefetchPairs];
@@ -131,9 +161,21 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       // outcome of the full one below.
       const double far = static_cast<double>(pup[p]) + hb;
       if (r2 >= far * far) continue;
+#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
       const int si = psp[i], sj = psp[j];
       pair(i, j, si, sj, pairs.sigma(si, sj), rx, ry, rz, r2, t, sums, energy_sum, virial_sum, worst);
+#else
+      keep[n] = p;
+      kr[n][0] = rx;
+      kr[n][1] = ry;
+      kr[n][2] = rz;
+      kr[n][3] = r2;
+      if (++n == kNearBuffer) flush();
+#endif
     }
+#if !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__)
+    flush();
+#endif
   }
 
   /// Whether only the thread of block t (>= 0) writes particle q's force and flag: q is then in
