@@ -36,7 +36,24 @@
 #define GRANMIX_DRIFT_SIMD
 #endif
 
+// Host x86-64 with GCC or clang outside nvcc: the drift loop is also compiled for AVX-512 and
+// picked at run time where the CPU has it (the project's baseline is x86-64, SSE2: the loop is
+// compute-bound at N = 32 768, and AVX-512 halved it, kernel timer). The same IEEE operations in
+// the same order (no contraction into FMA under -std=c++17), so both give the same bits.
+#if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDACC__) && \
+    !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__) && defined(_OPENMP)
+#define GRANMIX_DRIFT_AVX512 1
+#endif
+
 namespace granmix::kernels {
+
+#if defined(GRANMIX_DRIFT_AVX512)
+/// Whether this CPU runs the AVX-512 drift (checked once).
+inline bool drift_avx512() {
+  static const bool yes = __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq");
+  return yes;
+}
+#endif
 
 /// Layout of a step-sum block: [0] largest |v|^2, then the kinetic sums in contact_forces'
 /// layout (S sums of m |v|^2, then 3 S momentum components). The engine's step-sum View holds
@@ -125,6 +142,56 @@ void velocity_sums(const ExecSpace& exec, const PosView& vx, const PosView& vy, 
                           Kokkos::RangePolicy<ExecSpace>(exec, 0, (f.n + f.chunk - 1) / f.chunk), f, out);
 }
 
+/// The drift loop over particles [i0, i1) of the raw arrays (Drift::run): with Scale,
+/// v <- s v; then x <- x + v dt, wrapped. Raw pointers to distinct contiguous arrays (no store
+/// can alias a later load) and the scalars in registers: the loop vectorises.
+#define GRANMIX_DRIFT_BODY                                                                          \
+  GRANMIX_DRIFT_SIMD                                                                                \
+  for (int i = i0; i < i1; ++i) {                                                                   \
+    double ux = wx[i], uy = wy[i], uz = wz[i];                                                      \
+    if (Scale) {                                                                                    \
+      ux *= s;                                                                                      \
+      uy *= s;                                                                                      \
+      uz *= s;                                                                                      \
+      wx[i] = ux;                                                                                   \
+      wy[i] = uy;                                                                                   \
+      wz[i] = uz;                                                                                   \
+    }                                                                                               \
+    /* A particle moves far less than L per step (the skin check guarantees it), so one           \
+       conditional shift wraps it; a tiny negative coordinate can round to exactly L. Both        \
+       shifts are chosen from the unwrapped coordinate and applied as one sum: gcc if-converts    \
+       (and so vectorises) this form, not two dependent conditional updates (measured: "control   \
+       flow in loop" with -fopt-info-vec), with the same result. */                               \
+    double p[3] = {qx[i] + ux * step, qy[i] + uy * step, qz[i] + uz * step};                        \
+    for (int k = 0; k < 3; ++k) {                                                                   \
+      const double up = p[k] < 0 ? side : 0.0, down = p[k] >= side ? side : 0.0;                    \
+      p[k] = p[k] + up - down;                                                                      \
+      p[k] = p[k] < side ? p[k] : 0.0;                                                              \
+    }                                                                                               \
+    qx[i] = p[0];                                                                                   \
+    qy[i] = p[1];                                                                                   \
+    qz[i] = p[2];                                                                                   \
+  }
+
+template <bool Scale>
+KOKKOS_FORCEINLINE_FUNCTION void drift_range(double* KOKKOS_RESTRICT qx, double* KOKKOS_RESTRICT qy,
+                                             double* KOKKOS_RESTRICT qz, double* KOKKOS_RESTRICT wx,
+                                             double* KOKKOS_RESTRICT wy, double* KOKKOS_RESTRICT wz, const double s,
+                                             const double step, const double side, const int i0, const int i1) {
+  GRANMIX_DRIFT_BODY
+}
+
+#if defined(GRANMIX_DRIFT_AVX512)
+template <bool Scale>
+__attribute__((target("avx512f,avx512dq"))) inline void drift_range_avx512(
+    double* __restrict qx, double* __restrict qy, double* __restrict qz, double* __restrict wx,
+    double* __restrict wy, double* __restrict wz, const double s, const double step, const double side, const int i0,
+    const int i1) {
+  GRANMIX_DRIFT_BODY
+}
+#endif
+#undef GRANMIX_DRIFT_BODY
+
 /// Pass 1 of a step, every particle: with Scale, v <- s v (s = state(scale_index)); then
 /// x <- x + v dt, wrapped. No reduction: without Scale the pass reads v and updates x only.
 template <class PosView, class MemSpace, bool Scale>
@@ -141,41 +208,14 @@ struct Drift {
 
   /// Particles [i0, i1).
   KOKKOS_FORCEINLINE_FUNCTION void run(const int i0, const int i1) const {
-    // Raw pointers to distinct contiguous arrays (no store can alias a later load) and the
-    // captured scalars in registers: the loop vectorises.
-    double* KOKKOS_RESTRICT qx = x.data();
-    double* KOKKOS_RESTRICT qy = y.data();
-    double* KOKKOS_RESTRICT qz = z.data();
-    double* KOKKOS_RESTRICT wx = vx.data();
-    double* KOKKOS_RESTRICT wy = vy.data();
-    double* KOKKOS_RESTRICT wz = vz.data();
-    const double s = Scale ? state(scale_index) : 1.0, step = dt, side = L;
-    GRANMIX_DRIFT_SIMD
-    for (int i = i0; i < i1; ++i) {
-      double ux = wx[i], uy = wy[i], uz = wz[i];
-      if (Scale) {
-        ux *= s;
-        uy *= s;
-        uz *= s;
-        wx[i] = ux;
-        wy[i] = uy;
-        wz[i] = uz;
-      }
-      // A particle moves far less than L per step (the skin check guarantees it), so one
-      // conditional shift wraps it; a tiny negative coordinate can round to exactly L. Both
-      // shifts are chosen from the unwrapped coordinate and applied as one sum: gcc if-converts
-      // (and so vectorises) this form, not two dependent conditional updates (measured: "control
-      // flow in loop" with -fopt-info-vec), with the same result.
-      double p[3] = {qx[i] + ux * step, qy[i] + uy * step, qz[i] + uz * step};
-      for (int k = 0; k < 3; ++k) {
-        const double up = p[k] < 0 ? side : 0.0, down = p[k] >= side ? side : 0.0;
-        p[k] = p[k] + up - down;
-        p[k] = p[k] < side ? p[k] : 0.0;
-      }
-      qx[i] = p[0];
-      qy[i] = p[1];
-      qz[i] = p[2];
+    const double s = Scale ? state(scale_index) : 1.0;
+#if defined(GRANMIX_DRIFT_AVX512)
+    if (drift_avx512()) {
+      drift_range_avx512<Scale>(x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(), s, dt, L, i0, i1);
+      return;
     }
+#endif
+    drift_range<Scale>(x.data(), y.data(), z.data(), vx.data(), vy.data(), vz.data(), s, dt, L, i0, i1);
   }
 };
 
