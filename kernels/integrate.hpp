@@ -39,7 +39,7 @@
 // Host x86-64 with GCC or clang outside nvcc: the drift loop is also compiled for AVX-512 and
 // picked at run time where the CPU has it (the project's baseline is x86-64, SSE2: the loop is
 // compute-bound at N = 32 768, and AVX-512 halved it, kernel timer). The same IEEE operations in
-// the same order (no contraction into FMA under -std=c++17), so both give the same bits.
+// the same order, FMA contraction off for it: both give the same bits (a test checks).
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDACC__) && \
     !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__) && defined(_OPENMP)
 #define GRANMIX_DRIFT_AVX512 1
@@ -182,13 +182,25 @@ KOKKOS_FORCEINLINE_FUNCTION void drift_range(double* KOKKOS_RESTRICT qx, double*
 }
 
 #if defined(GRANMIX_DRIFT_AVX512)
+// No contraction into FMA (which AVX-512 has and the baseline does not): the same bits as
+// drift_range.
+#if defined(__clang__)
+#define GRANMIX_NO_CONTRACT_ATTR
+#define GRANMIX_NO_CONTRACT_PRAGMA _Pragma("clang fp contract(off)")
+#else
+#define GRANMIX_NO_CONTRACT_ATTR , optimize("fp-contract=off")
+#define GRANMIX_NO_CONTRACT_PRAGMA
+#endif
 template <bool Scale>
-__attribute__((target("avx512f,avx512dq"))) inline void drift_range_avx512(
+__attribute__((target("avx512f,avx512dq") GRANMIX_NO_CONTRACT_ATTR)) inline void drift_range_avx512(
     double* __restrict qx, double* __restrict qy, double* __restrict qz, double* __restrict wx,
     double* __restrict wy, double* __restrict wz, const double s, const double step, const double side, const int i0,
     const int i1) {
+  GRANMIX_NO_CONTRACT_PRAGMA
   GRANMIX_DRIFT_BODY
 }
+#undef GRANMIX_NO_CONTRACT_ATTR
+#undef GRANMIX_NO_CONTRACT_PRAGMA
 #endif
 #undef GRANMIX_DRIFT_BODY
 

@@ -7,6 +7,7 @@
 #include <array>
 #include <limits>
 #include <cmath>
+#include <cstring>
 #include <set>
 #include <vector>
 
@@ -14,6 +15,7 @@
 #include "granmix/core/rng.hpp"
 #include "granmix/engine/soft_impl.hpp"
 #include "kernels/contact.hpp"
+#include "kernels/integrate.hpp"
 #include "kernels/neighbor.hpp"
 #include "test_backend.hpp"
 
@@ -670,3 +672,44 @@ TEST(SoftKernels, EngineSkinIsInSigma12) {
   EXPECT_LE(pairs, hi);
   EXPECT_LT(count(0.3 * 1.0, 1.0 + 1e-12), lo * 3 / 4);  // sigma_min units: clearly fewer pairs
 }
+
+#if defined(GRANMIX_DRIFT_AVX512)
+// The AVX-512 drift (picked at run time where the CPU has it) gives bitwise the drift of the
+// baseline loop, with and without the velocity scale, for coordinates that wrap at both ends and
+// one that rounds to L (the cases the wrap handles): the engine's results must not depend on the
+// CPU it runs on.
+TEST(SoftKernels, Avx512DriftEqualsBaselineBitwise) {
+  if (!granmix::kernels::drift_avx512()) GTEST_SKIP() << "this CPU has no AVX-512";
+  const int n = 1003;  // not a multiple of the vector width: the remainder loop runs too
+  const double L = 7.5, dt = 0.013, s = 0.987;
+  granmix::core::Rng rng(17);
+  std::vector<double> x0(3 * n), v0(3 * n);
+  for (int i = 0; i < 3 * n; ++i) {
+    x0[i] = L * rng.uniform();
+    v0[i] = 40.0 * (rng.uniform() - 0.5);  // |v| dt up to 0.26: many particles cross a face
+  }
+  x0[0] = 0.0;
+  v0[0] = -1e-300;  // 0 - tiny rounds to -0 + L = L: must become 0
+  x0[1] = L * (1.0 - 1e-16);
+  for (const bool scale : {false, true}) {
+    std::vector<double> xa = x0, va = v0, xb = x0, vb = v0;
+    auto run = [&](std::vector<double>& x, std::vector<double>& v, bool wide) {
+      double *qx = x.data(), *qy = qx + n, *qz = qy + n, *wx = v.data(), *wy = wx + n, *wz = wy + n;
+      if (scale)
+        wide ? granmix::kernels::drift_range_avx512<true>(qx, qy, qz, wx, wy, wz, s, dt, L, 0, n)
+             : granmix::kernels::drift_range<true>(qx, qy, qz, wx, wy, wz, s, dt, L, 0, n);
+      else
+        wide ? granmix::kernels::drift_range_avx512<false>(qx, qy, qz, wx, wy, wz, 1.0, dt, L, 0, n)
+             : granmix::kernels::drift_range<false>(qx, qy, qz, wx, wy, wz, 1.0, dt, L, 0, n);
+    };
+    run(xa, va, false);
+    run(xb, vb, true);
+    for (int i = 0; i < 3 * n; ++i) {
+      ASSERT_EQ(std::memcmp(&xa[i], &xb[i], sizeof(double)), 0) << "x " << i << " scale " << scale;
+      ASSERT_EQ(std::memcmp(&va[i], &vb[i], sizeof(double)), 0) << "v " << i << " scale " << scale;
+      ASSERT_GE(xa[i], 0.0);
+      ASSERT_LT(xa[i], L);
+    }
+  }
+}
+#endif
