@@ -194,11 +194,12 @@ int main(int argc, char** argv) {
       other.engine.skin = skin2;
       granmix::engine::SoftEngine<Space> first(sc, box, 1);
       granmix::engine::SoftEngine<Space> second(other, box, 1);
-      char key[64];
-      std::snprintf(key, sizeof key, "skin_%g", skin2);
-      char key1[64];
-      std::snprintf(key1, sizeof key1, "skin_%g", sc.engine.skin);
-      alternate(first, second, "soft_skin", key1, key);
+      auto key = [](double v) {
+        char b[32];
+        std::snprintf(b, sizeof b, "skin_%g", v);
+        return std::string(b);
+      };
+      alternate(first, second, "soft_skin", key(sc.engine.skin).c_str(), key(skin2).c_str());
     };
 #if defined(KOKKOS_ENABLE_SERIAL)
     const bool serial = space == "serial" || (space == "auto" && granmix::engine::soft_engine_runs_serial(N));

@@ -115,7 +115,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
     const int* KOKKOS_RESTRICT psp = species.data();
     const float* KOKKOS_RESTRICT pup = sigma_up.data();
     const double hb = h_bound;
-#if !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__)
+#if !defined(GRANMIX_DEVICE_PASS)
     // Host backends: the far test keeps few pairs; they go to a buffer and run afterwards in the
     // same order (so every sum is bitwise the same), each pair's species, velocity, acceleration
     // and force lines prefetched kNearAhead kept pairs before its turn: run one by one, pair()
@@ -161,7 +161,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       // outcome of the full one below.
       const double far = static_cast<double>(pup[p]) + hb;
       if (r2 >= far * far) continue;
-#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+#if defined(GRANMIX_DEVICE_PASS)
       const int si = psp[i], sj = psp[j];
       pair(i, j, si, sj, pairs.sigma(si, sj), rx, ry, rz, r2, t, sums, energy_sum, virial_sum, worst);
 #else
@@ -173,7 +173,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       if (++n == kNearBuffer) flush();
 #endif
     }
-#if !defined(__CUDA_ARCH__) && !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__)
+#if !defined(GRANMIX_DEVICE_PASS)
     flush();
 #endif
   }

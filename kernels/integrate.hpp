@@ -41,7 +41,7 @@
 // compute-bound at N = 32 768, and AVX-512 halved it, kernel timer). The same IEEE operations in
 // the same order, FMA contraction off for it: both give the same bits (a test checks).
 #if defined(__x86_64__) && (defined(__GNUC__) || defined(__clang__)) && !defined(__CUDACC__) && \
-    !defined(__HIP_DEVICE_COMPILE__) && !defined(__SYCL_DEVICE_ONLY__) && defined(_OPENMP)
+    !defined(GRANMIX_DEVICE_PASS) && defined(_OPENMP)
 #define GRANMIX_DRIFT_AVX512 1
 #endif
 
@@ -145,45 +145,42 @@ void velocity_sums(const ExecSpace& exec, const PosView& vx, const PosView& vy, 
 /// The drift loop over particles [i0, i1) of the raw arrays (Drift::run): with Scale,
 /// v <- s v; then x <- x + v dt, wrapped. Raw pointers to distinct contiguous arrays (no store
 /// can alias a later load) and the scalars in registers: the loop vectorises.
-#define GRANMIX_DRIFT_BODY                                                                          \
-  GRANMIX_DRIFT_SIMD                                                                                \
-  for (int i = i0; i < i1; ++i) {                                                                   \
-    double ux = wx[i], uy = wy[i], uz = wz[i];                                                      \
-    if (Scale) {                                                                                    \
-      ux *= s;                                                                                      \
-      uy *= s;                                                                                      \
-      uz *= s;                                                                                      \
-      wx[i] = ux;                                                                                   \
-      wy[i] = uy;                                                                                   \
-      wz[i] = uz;                                                                                   \
-    }                                                                                               \
-    /* A particle moves far less than L per step (the skin check guarantees it), so one           \
-       conditional shift wraps it; a tiny negative coordinate can round to exactly L. Both        \
-       shifts are chosen from the unwrapped coordinate and applied as one sum: gcc if-converts    \
-       (and so vectorises) this form, not two dependent conditional updates (measured: "control   \
-       flow in loop" with -fopt-info-vec), with the same result. */                               \
-    double p[3] = {qx[i] + ux * step, qy[i] + uy * step, qz[i] + uz * step};                        \
-    for (int k = 0; k < 3; ++k) {                                                                   \
-      const double up = p[k] < 0 ? side : 0.0, down = p[k] >= side ? side : 0.0;                    \
-      p[k] = p[k] + up - down;                                                                      \
-      p[k] = p[k] < side ? p[k] : 0.0;                                                              \
-    }                                                                                               \
-    qx[i] = p[0];                                                                                   \
-    qy[i] = p[1];                                                                                   \
-    qz[i] = p[2];                                                                                   \
-  }
-
 template <bool Scale>
 KOKKOS_FORCEINLINE_FUNCTION void drift_range(double* KOKKOS_RESTRICT qx, double* KOKKOS_RESTRICT qy,
                                              double* KOKKOS_RESTRICT qz, double* KOKKOS_RESTRICT wx,
                                              double* KOKKOS_RESTRICT wy, double* KOKKOS_RESTRICT wz, const double s,
                                              const double step, const double side, const int i0, const int i1) {
-  GRANMIX_DRIFT_BODY
+  GRANMIX_DRIFT_SIMD
+  for (int i = i0; i < i1; ++i) {
+    double ux = wx[i], uy = wy[i], uz = wz[i];
+    if (Scale) {
+      ux *= s;
+      uy *= s;
+      uz *= s;
+      wx[i] = ux;
+      wy[i] = uy;
+      wz[i] = uz;
+    }
+    // A particle moves far less than L per step (the skin check guarantees it), so one
+    // conditional shift wraps it; a tiny negative coordinate can round to exactly L. Both
+    // shifts are chosen from the unwrapped coordinate and applied as one sum: gcc if-converts
+    // (and so vectorises) this form, not two dependent conditional updates (measured: "control
+    // flow in loop" with -fopt-info-vec), with the same result.
+    double p[3] = {qx[i] + ux * step, qy[i] + uy * step, qz[i] + uz * step};
+    for (int k = 0; k < 3; ++k) {
+      const double up = p[k] < 0 ? side : 0.0, down = p[k] >= side ? side : 0.0;
+      p[k] = p[k] + up - down;
+      p[k] = p[k] < side ? p[k] : 0.0;
+    }
+    qx[i] = p[0];
+    qy[i] = p[1];
+    qz[i] = p[2];
+  }
 }
 
 #if defined(GRANMIX_DRIFT_AVX512)
-// No contraction into FMA (which AVX-512 has and the baseline does not): the same bits as
-// drift_range.
+/// drift_range compiled for AVX-512 (inlined here, so it takes this function's target), with no
+/// contraction into FMA, which AVX-512 has and the baseline does not: the same bits.
 #if defined(__clang__)
 #define GRANMIX_NO_CONTRACT_ATTR
 #define GRANMIX_NO_CONTRACT_PRAGMA _Pragma("clang fp contract(off)")
@@ -197,12 +194,11 @@ __attribute__((target("avx512f,avx512dq") GRANMIX_NO_CONTRACT_ATTR)) inline void
     double* __restrict wy, double* __restrict wz, const double s, const double step, const double side, const int i0,
     const int i1) {
   GRANMIX_NO_CONTRACT_PRAGMA
-  GRANMIX_DRIFT_BODY
+  drift_range<Scale>(qx, qy, qz, wx, wy, wz, s, step, side, i0, i1);
 }
 #undef GRANMIX_NO_CONTRACT_ATTR
 #undef GRANMIX_NO_CONTRACT_PRAGMA
 #endif
-#undef GRANMIX_DRIFT_BODY
 
 /// Pass 1 of a step, every particle: with Scale, v <- s v (s = state(scale_index)); then
 /// x <- x + v dt, wrapped. No reduction: without Scale the pass reads v and updates x only.

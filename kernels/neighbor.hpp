@@ -14,6 +14,12 @@
 #include <utility>
 #include <vector>
 
+/// Defined while a device compiler pass (CUDA, HIP, SYCL) compiles the code: the host-only
+/// paths of the kernels (timers, prefetches, buffered loops) test it.
+#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+#define GRANMIX_DEVICE_PASS 1
+#endif
+
 namespace granmix::kernels {
 
 template <class MemSpace>
@@ -395,7 +401,7 @@ constexpr int kForeignCount = 16;
 
 /// Seconds on the host clock (0 in device code): the owner-block passes time their work items.
 KOKKOS_INLINE_FUNCTION double host_clock() {
-#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+#if defined(GRANMIX_DEVICE_PASS)
   return 0.0;
 #else
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -406,7 +412,7 @@ KOKKOS_INLINE_FUNCTION double host_clock() {
 /// device code. The address may lie outside any object: a prefetch cannot fault.
 template <int Write = 0>
 KOKKOS_FORCEINLINE_FUNCTION void prefetch_line(const void* p) {
-#if defined(__CUDA_ARCH__) || defined(__HIP_DEVICE_COMPILE__) || defined(__SYCL_DEVICE_ONLY__)
+#if defined(GRANMIX_DEVICE_PASS)
   (void)p;
 #else
   __builtin_prefetch(p, Write);
