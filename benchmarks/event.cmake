@@ -14,3 +14,13 @@ add_test(NAME bench.alternate.quick
                  "$<TARGET_FILE:bench_event>|500 1 2 0 sse2")
 set_tests_properties(bench.alternate.quick PROPERTIES LABELS bench TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "ratio to the first: median [0-9.]+")
+# scripts/event_ab.sh: this build's event engine against a git revision's, in one process (here
+# HEAD's, on a tiny system, unpinned). Needs the git checkout (a source tree without .git skips it).
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
+  add_test(NAME bench.event_ab.quick
+           COMMAND ${CMAKE_COMMAND} -E env GRANMIX_BENCH_CORE= GRANMIX_BUILD=${PROJECT_BINARY_DIR}
+                   bash ${PROJECT_SOURCE_DIR}/scripts/event_ab.sh HEAD 2000 1 2)
+  set_tests_properties(bench.event_ab.quick PROPERTIES LABELS bench TIMEOUT 300
+                       PASS_REGULAR_EXPRESSION "speed_build_over_rev total=[0-9.]+")
+endif()

@@ -1,0 +1,74 @@
+/// \file event_ab_main.cpp
+/// Speed of the event engine of this build against the one of another git revision, in one
+/// process (built and run by scripts/event_ab.sh, which compiles that revision's engine into the
+/// namespace granmix::engine_rev). Both engines start from the same state of the benchmark scene of
+/// bench_event (binary x1 = 0.5, m1/m2 = 2, alpha = 0.9, phi = 0.2, rescaling on) and advance in
+/// alternating chunks of `chunk` cpp, the order swapped every chunk, so that both see the same
+/// spells of a machine whose speed drifts by tens of per cent within minutes.
+/// Usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <exception>
+#include <string>
+#include <vector>
+
+#include "granmix/core/initial_state.hpp"
+#include "granmix/engine/event.hpp"
+#include "granmix/engine_rev/event.hpp"
+
+int main(int argc, char** argv) try {
+  for (int i = 1; i < argc; ++i)
+    if (argv[i][0] == '-' && !(argv[i][1] >= '0' && argv[i][1] <= '9')) {
+      std::printf("usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]\n");
+      return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
+    }
+  using Clock = std::chrono::steady_clock;
+  const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
+  const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
+  const double cpp = argc > 3 ? std::atof(argv[3]) : 40.0;
+  const std::string simd = argc > 4 ? argv[4] : "auto";
+  const double chunk = argc > 5 ? std::atof(argv[5]) : 0.1;
+  if (!(N >= 2) || !(ratio > 0.0) || !(cpp > 0.0) || !(chunk > 0.0) || chunk > cpp) {
+    std::fprintf(stderr, "event_ab: need N >= 2, size_ratio > 0, cpp > 0 and 0 < chunk <= cpp\n");
+    return 2;
+  }
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, ratio, 0.2, 0.9, 0.9, 0.9);
+  sc.engine.simd = simd;
+  const auto box = granmix::core::box_for_count(sc.mixture, N);
+  const auto init = granmix::core::make_initial_state(sc.mixture, box, 1);
+  granmix::engine_rev::EventEngine a(sc.mixture, sc.engine, sc.run, init);  // the other revision
+  granmix::engine::EventEngine b(sc.mixture, sc.engine, sc.run, init);      // this build
+  double ta = 0.0, tb = 0.0;
+  std::vector<double> r;  // per chunk: time of a / time of b (> 1: this build is faster)
+  int k = 0;
+  for (double c = chunk; c <= cpp + 1e-9; c += chunk, ++k) {
+    double s[2] = {0.0, 0.0};
+    for (int q = 0; q < 2; ++q) {
+      const bool run_a = (q == 0) == (k % 2 == 0);
+      const auto t0 = Clock::now();
+      if (run_a) a.advance_to_cpp(c);
+      else b.advance_to_cpp(c);
+      s[run_a ? 0 : 1] = std::chrono::duration<double>(Clock::now() - t0).count();
+    }
+    ta += s[0];
+    tb += s[1];
+    if (s[1] > 0.0) r.push_back(s[0] / s[1]);
+  }
+  std::sort(r.begin(), r.end());
+  const auto q = [&](double f) { return r.empty() ? 0.0 : r[static_cast<std::size_t>(f * static_cast<double>(r.size() - 1))]; };
+  const double ca = static_cast<double>(a.collisions()), cb = static_cast<double>(b.collisions());
+  std::printf("N=%lld size_ratio=%g cpp=%g simd=%s chunks=%zu collisions=%.0f\n", N, ratio, cpp, simd.c_str(), r.size(), cb);
+  std::printf("rev_collisions_per_second=%.4g build_collisions_per_second=%.4g\n", ca / ta, cb / tb);
+  std::printf("rev_events_per_collision=%.4f build_events_per_collision=%.4f\n", static_cast<double>(a.events()) / ca,
+              static_cast<double>(b.events()) / cb);
+  std::printf("speed_build_over_rev total=%.3f chunk_median=%.3f quartiles=%.3f..%.3f\n", (ta / ca) / (tb / cb), q(0.5),
+              q(0.25), q(0.75));
+  return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "event_ab: %s\n", e.what());
+  return 1;
+}
