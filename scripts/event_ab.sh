@@ -14,7 +14,9 @@
 # is faster), and the median and quartiles of the per-chunk ratios. Build first (the script links
 # against build/src/*.a: `cmake --build build`). REV's src/event/event_engine.cpp,
 # include/granmix/engine/event.hpp and event_queue.hpp are compiled into the namespace
-# granmix::engine_rev; every other header is this tree's, so REV must compile against them.
+# granmix::engine_rev; every other header is this tree's, so REV must compile against them, and
+# a change to one of those (core/huge_pages.hpp, physics/hard_sphere.hpp, ...) is on both sides
+# and does not show in the ratio: time such a change with scripts/bench_alternate.sh.
 # Environment: GRANMIX_BUILD (default build), GRANMIX_BENCH_CORE (core to pin to, default 1;
 # empty: not pinned).
 set -euo pipefail
