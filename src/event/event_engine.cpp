@@ -609,25 +609,39 @@ class EventEngine::Impl {
   /// pair_time_of() in each lane (bitwise the same times), and the lanes are compared in candidate
   /// order, so ties resolve as in the scalar loop.
   void best_of_candidates(std::int32_t i, double& best, std::int32_t& bp) {
+    best_in_range(i, 0, ncand_, best, bp);
+    ncand_ = 0;
+  }
+  /// AVX-512 path: pads the buffer to a multiple of 8 with i itself (wrap code "no wrap": its pair
+  /// time is kNever), eight entries written whatever the count (constant stores, no loop on it).
+  void pad_candidates(std::int32_t i) {
+    const std::size_t n8 = (ncand_ + 7) & ~static_cast<std::size_t>(7);
+    if (ncand_ + 8 > cand_j_.size()) grow_candidates(ncand_ + 8);
+    std::int32_t* cj = cand_j_.data() + ncand_;
+    std::uint8_t* cw = cand_w_.data() + ncand_;
+    for (int q = 0; q < 8; ++q) {
+      cj[q] = i;
+      cw[q] = 0x15;
+    }
+    ncand_ = n8;
+  }
+  /// best_of_candidates() over the buffer's entries [begin, end) (on the AVX-512 path, a range
+  /// that does not end the buffer must have been padded: pad_candidates()).
+  void best_in_range(std::int32_t i, std::size_t begin, std::size_t end, double& best, std::int32_t& bp) {
     const Particle a = p_[i];
     const double* sg = &sig_[static_cast<std::size_t>(a.sp) * s_];
     double b_t = best;
     std::int32_t b_j = bp;
-    std::size_t k = 0;
+    std::size_t k = begin;
 #if defined(GRANMIX_EVENT_AVX512)
     if (avx512_) {
-      // pad to a multiple of 8 with i itself (wrap code "no wrap": its pair time is kNever): eight
-      // entries written whatever the count (constant stores, no loop on it)
-      const std::size_t n8 = (ncand_ + 7) & ~static_cast<std::size_t>(7);
-      if (ncand_ + 8 > cand_j_.size()) grow_candidates(ncand_ + 8);
-      std::int32_t* cj = cand_j_.data() + ncand_;
-      std::uint8_t* cw = cand_w_.data() + ncand_;
-      for (int q = 0; q < 8; ++q) {
-        cj[q] = i;
-        cw[q] = 0x15;
+      if ((end - begin) & 7) {
+        ncand_ = end;
+        pad_candidates(i);
+        end = ncand_;
       }
-      best_of_eight_avx512(p_.data(), cand_j_.data(), cand_w_.data(), n8, a, sg, s_, L_, best, bp);
-      ncand_ = 0;
+      best_of_eight_avx512(p_.data(), cand_j_.data() + begin, cand_w_.data() + begin, end - begin, a, sg, s_, L_,
+                           best, bp);
       return;
     }
 #endif
@@ -637,7 +651,7 @@ class EventEngine::Impl {
       const __m128d avx = _mm_set1_pd(a.vx), avy = _mm_set1_pd(a.vy), avz = _mm_set1_pd(a.vz);
       const __m128d Lv = _mm_set1_pd(L_), zero = _mm_setzero_pd(), never = _mm_set1_pd(kNever);
       const int ix = a.img[0] - 1, iy = a.img[1] - 1, iz = a.img[2] - 1;
-      for (; k + 2 <= ncand_; k += 2) {
+      for (; k + 2 <= end; k += 2) {
         const std::int32_t j0 = cand_j_[k], j1 = cand_j_[k + 1];
         const int w0 = cand_w_[k], w1 = cand_w_[k + 1];
         const Particle& b0 = p_[j0];
@@ -678,7 +692,7 @@ class EventEngine::Impl {
       }
     }
 #endif
-    for (; k < ncand_; ++k) {
+    for (; k < end; ++k) {
       const std::int32_t j = cand_j_[k];
       const int w = cand_w_[k];
       const Particle& b = p_[j];
@@ -691,7 +705,6 @@ class EventEngine::Impl {
       b_t = better ? t : b_t;
       b_j = better ? j : b_j;
     }
-    ncand_ = 0;
     best = b_t;
     bp = b_j;
   }
@@ -746,6 +759,39 @@ class EventEngine::Impl {
       best_of_candidates(i, best, bp);
     }
     set_collision(i, best, bp);
+  }
+
+  /// predict_collision() of both partners of a collision, and i's event key, with both gathers
+  /// first: the loads of j's candidates, which its gather starts (prefetches), overlap the
+  /// evaluation of i's. Same candidates and arithmetic, so the same predictions as two calls of
+  /// predict_collision(). In one process against those two calls (scripts/event_ab.sh HEAD):
+  /// 1.10-1.12x at N = 32 000, 1.02-1.06x at 256 000, 1.08x at size ratio 3, 1.00-1.02x at
+  /// N = 256 and 2000 (in cache: nothing to overlap).
+  void predict_pair(std::int32_t i, std::int32_t j, double& key_i) {
+    if (reference_) {
+      predict_collision(i);
+      key_i = event_key(i);
+      queue_.prefetch_slot(key_i);
+      predict_collision(j);
+      return;
+    }
+    const int ri = range_a_[p_[i].sp], rj = range_a_[p_[j].sp];
+    const int loi[3] = {-ri, -ri, -ri}, hii[3] = {ri, ri, ri};
+    const int loj[3] = {-rj, -rj, -rj}, hij[3] = {rj, rj, rj};
+    gather(i, ri, cube_[ri], loi, hii);
+    if (avx512_) pad_candidates(i);
+    const std::size_t split = ncand_;
+    gather(j, rj, cube_[rj], loj, hij);
+    const std::size_t end = ncand_;
+    double bi = kNever, bj = kNever;
+    std::int32_t pi = -1, pj = -1;
+    best_in_range(i, 0, split, bi, pi);
+    set_collision(i, bi, pi);
+    key_i = event_key(i);
+    queue_.prefetch_slot(key_i);  // a random bucket of the window: its load overlaps j's evaluation
+    best_in_range(j, split, end, bj, pj);
+    ncand_ = 0;
+    set_collision(j, bj, pj);
   }
 
   void set_collision(std::int32_t i, double t, std::int32_t j) {
@@ -938,10 +984,8 @@ class EventEngine::Impl {
     ++ncoll_;
     ++pair_coll_[std::min(a, b) * s_ + std::max(a, b)];
     if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), now_});
-    predict_collision(i);
-    const double ki = event_key(i);
-    queue_.prefetch_slot(ki);  // a random bucket of the window: its load overlaps j's prediction
-    predict_collision(j);
+    double ki;
+    predict_pair(i, j, ki);
     const double kj = event_key(j);
     queue_.prefetch_slot(kj);
     queue_.update(i, ki);
