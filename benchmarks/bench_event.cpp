@@ -16,6 +16,7 @@
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
+#include "alternate_chunks.hpp"
 
 namespace {
 /// Resident set size in bytes: peak (VmHWM) or current (VmRSS) from /proc/self/status (0 if unavailable).
@@ -28,7 +29,6 @@ long long rss_bytes(const char* key) {
 }
 /// simd = "ab": sse2 against avx512 in alternating chunks of one process (see the file comment).
 int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) {
-  using Clock = std::chrono::steady_clock;
   if (granmix::engine::resolve_event_simd("auto") != "avx512") {
     std::printf("simd=ab: this CPU runs only the SSE2 loop, nothing to compare\n");
     return 0;
@@ -38,35 +38,18 @@ int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) 
   granmix::engine::EventEngine a(sc.mixture, sc.engine, sc.run, init);
   sc.engine.simd = "avx512";
   granmix::engine::EventEngine b(sc.mixture, sc.engine, sc.run, init);
-  std::vector<double> ratio;
-  double ta = 0, tb = 0;
-  const double chunk = cpp >= 100 ? 1.0 : 0.5;
-  for (double c = chunk; c <= cpp + 1e-9; c += chunk) {
-    const bool a_first = ratio.size() % 2 == 0;  // alternate which engine goes first
-    double s[2];
-    for (int k = 0; k < 2; ++k) {
-      auto& e = (k == 0) == a_first ? a : b;
-      const auto t0 = Clock::now();
-      e.advance_to_cpp(c);
-      s[(k == 0) == a_first ? 0 : 1] = std::chrono::duration<double>(Clock::now() - t0).count();
-    }
-    ta += s[0];
-    tb += s[1];
-    ratio.push_back(s[0] / s[1]);
-  }
+  const auto t = granmix::bench::alternate_chunks(a, b, cpp, cpp >= 100 ? 1.0 : 0.5);
   if (a.collisions() != b.collisions()) {
     std::fprintf(stderr, "bench_event: the two loops ran different dynamics (%llu against %llu collisions)\n",
                  static_cast<unsigned long long>(a.collisions()), static_cast<unsigned long long>(b.collisions()));
     return 1;
   }
-  std::vector<double> sorted = ratio;
-  std::sort(sorted.begin(), sorted.end());
-  const auto q = [&](double f) { return sorted[static_cast<std::size_t>(f * static_cast<double>(sorted.size() - 1))]; };
   const double coll = static_cast<double>(a.collisions());
   std::printf("N=%lld size_ratio=%g cpp=%g chunks=%zu collisions=%.0f\n", static_cast<long long>(box.N),
-              sc.mixture.diameter[0] / sc.mixture.diameter[1], cpp, ratio.size(), coll);
-  std::printf("sse2_collisions_per_second=%.4g avx512_collisions_per_second=%.4g\n", coll / ta, coll / tb);
-  std::printf("time_ratio_sse2_over_avx512 median=%.3f quartiles=%.3f..%.3f\n", q(0.5), q(0.25), q(0.75));
+              sc.mixture.diameter[0] / sc.mixture.diameter[1], cpp, t.ratio.size(), coll);
+  std::printf("sse2_collisions_per_second=%.4g avx512_collisions_per_second=%.4g\n", coll / t.ta, coll / t.tb);
+  std::printf("time_ratio_sse2_over_avx512 median=%.3f quartiles=%.3f..%.3f\n", t.quantile(0.5), t.quantile(0.25),
+              t.quantile(0.75));
   return 0;
 }
 }  // namespace

@@ -6,18 +6,16 @@
 /// alternating chunks of `chunk` cpp, the order swapped every chunk, so that both see the same
 /// spells of a machine whose speed drifts by tens of per cent within minutes.
 /// Usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]
-#include <algorithm>
-#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <exception>
 #include <string>
-#include <vector>
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
 #include "granmix/engine_rev/event.hpp"
+#include "alternate_chunks.hpp"
 
 int main(int argc, char** argv) try {
   for (int i = 1; i < argc; ++i)
@@ -25,7 +23,6 @@ int main(int argc, char** argv) try {
       std::printf("usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]\n");
       return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
     }
-  using Clock = std::chrono::steady_clock;
   const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
   const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
   const double cpp = argc > 3 ? std::atof(argv[3]) : 40.0;
@@ -42,31 +39,15 @@ int main(int argc, char** argv) try {
   const auto init = granmix::core::make_initial_state(sc.mixture, box, 1);
   granmix::engine_rev::EventEngine a(sc.mixture, sc.engine, sc.run, init);  // the other revision
   granmix::engine::EventEngine b(sc.mixture, sc.engine, sc.run, init);      // this build
-  double ta = 0.0, tb = 0.0;
-  std::vector<double> r;  // per chunk: time of a / time of b (> 1: this build is faster)
-  int k = 0;
-  for (double c = chunk; c <= cpp + 1e-9; c += chunk, ++k) {
-    double s[2] = {0.0, 0.0};
-    for (int q = 0; q < 2; ++q) {
-      const bool run_a = (q == 0) == (k % 2 == 0);
-      const auto t0 = Clock::now();
-      if (run_a) a.advance_to_cpp(c);
-      else b.advance_to_cpp(c);
-      s[run_a ? 0 : 1] = std::chrono::duration<double>(Clock::now() - t0).count();
-    }
-    ta += s[0];
-    tb += s[1];
-    if (s[1] > 0.0) r.push_back(s[0] / s[1]);
-  }
-  std::sort(r.begin(), r.end());
-  const auto q = [&](double f) { return r.empty() ? 0.0 : r[static_cast<std::size_t>(f * static_cast<double>(r.size() - 1))]; };
+  const auto t = granmix::bench::alternate_chunks(a, b, cpp, chunk);  // ratios REV / this build
   const double ca = static_cast<double>(a.collisions()), cb = static_cast<double>(b.collisions());
-  std::printf("N=%lld size_ratio=%g cpp=%g simd=%s chunks=%zu collisions=%.0f\n", N, ratio, cpp, simd.c_str(), r.size(), cb);
-  std::printf("rev_collisions_per_second=%.4g build_collisions_per_second=%.4g\n", ca / ta, cb / tb);
+  std::printf("N=%lld size_ratio=%g cpp=%g simd=%s chunks=%zu collisions=%.0f\n", N, ratio, cpp, simd.c_str(),
+              t.ratio.size(), cb);
+  std::printf("rev_collisions_per_second=%.4g build_collisions_per_second=%.4g\n", ca / t.ta, cb / t.tb);
   std::printf("rev_events_per_collision=%.4f build_events_per_collision=%.4f\n", static_cast<double>(a.events()) / ca,
               static_cast<double>(b.events()) / cb);
-  std::printf("speed_build_over_rev total=%.3f chunk_median=%.3f quartiles=%.3f..%.3f\n", (ta / ca) / (tb / cb), q(0.5),
-              q(0.25), q(0.75));
+  std::printf("speed_build_over_rev total=%.3f chunk_median=%.3f quartiles=%.3f..%.3f\n", (t.ta / ca) / (t.tb / cb),
+              t.quantile(0.5), t.quantile(0.25), t.quantile(0.75));
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "event_ab: %s\n", e.what());

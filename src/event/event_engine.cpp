@@ -609,6 +609,7 @@ class EventEngine::Impl {
   /// pair_time_of() in each lane (bitwise the same times), and the lanes are compared in candidate
   /// order, so ties resolve as in the scalar loop.
   void best_of_candidates(std::int32_t i, double& best, std::int32_t& bp) {
+    if (avx512_) pad_candidates(i);
     best_in_range(i, 0, ncand_, best, bp);
     ncand_ = 0;
   }
@@ -625,8 +626,8 @@ class EventEngine::Impl {
     }
     ncand_ = n8;
   }
-  /// best_of_candidates() over the buffer's entries [begin, end) (on the AVX-512 path, a range
-  /// that does not end the buffer must have been padded: pad_candidates()).
+  /// best_of_candidates() over the buffer's entries [begin, end), which on the AVX-512 path must
+  /// be a multiple of 8 (pad_candidates() after the range's gather).
   void best_in_range(std::int32_t i, std::size_t begin, std::size_t end, double& best, std::int32_t& bp) {
     const Particle a = p_[i];
     const double* sg = &sig_[static_cast<std::size_t>(a.sp) * s_];
@@ -635,11 +636,6 @@ class EventEngine::Impl {
     std::size_t k = begin;
 #if defined(GRANMIX_EVENT_AVX512)
     if (avx512_) {
-      if ((end - begin) & 7) {
-        ncand_ = end;
-        pad_candidates(i);
-        end = ncand_;
-      }
       best_of_eight_avx512(p_.data(), cand_j_.data() + begin, cand_w_.data() + begin, end - begin, a, sg, s_, L_,
                            best, bp);
       return;
@@ -753,12 +749,17 @@ class EventEngine::Impl {
             }
       }
     } else {
-      const int r = range_a_[p_[i].sp];
-      const int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
-      gather(i, r, cube_[r], lo, hi);
+      gather_full(i);
       best_of_candidates(i, best, bp);
     }
     set_collision(i, best, bp);
+  }
+
+  /// gather() of the whole cube of cells within i's largest pair range.
+  void gather_full(std::int32_t i) {
+    const int r = range_a_[p_[i].sp];
+    const int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
+    gather(i, r, cube_[r], lo, hi);
   }
 
   /// predict_collision() of both partners of a collision, and i's event key, with both gathers
@@ -775,13 +776,11 @@ class EventEngine::Impl {
       predict_collision(j);
       return;
     }
-    const int ri = range_a_[p_[i].sp], rj = range_a_[p_[j].sp];
-    const int loi[3] = {-ri, -ri, -ri}, hii[3] = {ri, ri, ri};
-    const int loj[3] = {-rj, -rj, -rj}, hij[3] = {rj, rj, rj};
-    gather(i, ri, cube_[ri], loi, hii);
+    gather_full(i);
     if (avx512_) pad_candidates(i);
     const std::size_t split = ncand_;
-    gather(j, rj, cube_[rj], loj, hij);
+    gather_full(j);
+    if (avx512_) pad_candidates(j);
     const std::size_t end = ncand_;
     double bi = kNever, bj = kNever;
     std::int32_t pi = -1, pj = -1;
