@@ -766,8 +766,8 @@ class EventEngine::Impl {
   /// first: the loads of j's candidates, which its gather starts (prefetches), overlap the
   /// evaluation of i's. Same candidates and arithmetic, so the same predictions as two calls of
   /// predict_collision(). In one process against those two calls (scripts/event_ab.sh HEAD):
-  /// 1.10-1.12x at N = 32 000, 1.02-1.06x at 256 000, 1.08x at size ratio 3, 1.00-1.02x at
-  /// N = 256 and 2000 (in cache: nothing to overlap).
+  /// 1.101x and 1.105x at N = 32 000 (40 cpp; 1.077x over 100), 1.022x and 1.056x at 256 000,
+  /// 1.076x at size ratio 3, 0.996-1.023x at N = 256 and 2000 (in cache: nothing to overlap).
   void predict_pair(std::int32_t i, std::int32_t j, double& key_i) {
     if (reference_) {
       predict_collision(i);
