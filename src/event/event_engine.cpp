@@ -61,6 +61,15 @@ struct alignas(64) Particle {
   std::int8_t img[3];  ///< periodic image of the unwrapped position (|img| < 100: wrapped before)
 };
 
+/// A particle's predicted collision: its time (kNever for none), the partner (-1 for none) and the
+/// partner's collision counter when it was predicted (a different counter now: stale). One
+/// 16-byte record, so the event's check and the prediction's store touch one line, not three.
+struct alignas(16) Prediction {
+  double time;
+  std::int32_t partner;
+  std::uint32_t count;
+};
+
 /// Enskog collisions per particle per unit time at T_i = 1 (all species), and chi at contact.
 double enskog_cpp_rate_T1(const core::Mixture& m, double n_total, double phi) {
   theory::MixtureParams p;
@@ -240,9 +249,7 @@ class EventEngine::Impl {
     Ni_ = count;
     init = core::Snapshot();  // release the initial state before the other arrays are allocated
     spatial_sort(sigma_max);
-    coll_time_.assign(N_, kNever);
-    partner_.assign(N_, -1);
-    partner_count_.assign(N_, 0);
+    pred_.assign(N_, Prediction{kNever, -1, 0});
     last_coll_.assign(N_, -std::numeric_limits<double>::infinity());
 
     // thermodynamic constants
@@ -795,9 +802,7 @@ class EventEngine::Impl {
 
   void set_collision(std::int32_t i, double t, std::int32_t j) {
     if (j >= 0 && t < now_) t = now_;  // never in the past (round-off)
-    coll_time_[i] = j >= 0 ? t : kNever;
-    partner_[i] = j;
-    partner_count_[i] = j >= 0 ? p_[j].counter : 0;
+    pred_[i] = Prediction{j >= 0 ? t : kNever, j, j >= 0 ? p_[j].counter : 0u};
   }
 
   /// Next cell crossing of i: time (not clamped), dimension and direction.
@@ -838,7 +843,7 @@ class EventEngine::Impl {
   }
 
   double event_key(std::int32_t i) const {
-    double t = coll_time_[i];
+    double t = pred_[i].time;
     if (!reference_) {
       int d, dir;
       const double tx = std::max(crossing(i, d, dir), now_);
@@ -868,9 +873,10 @@ class EventEngine::Impl {
     now_ = queue_.key(i);
     ++events_;
     if (events_ - stall_events_ >= stall_window_) check_stall();
-    if (partner_[i] >= 0 && coll_time_[i] <= now_) {
-      const std::int32_t j = partner_[i];
-      if (partner_count_[i] != p_[j].counter) {  // stale: the partner has collided since
+    const Prediction pi = pred_[i];
+    if (pi.partner >= 0 && pi.time <= now_) {
+      const std::int32_t j = pi.partner;
+      if (pi.count != p_[j].counter) {  // stale: the partner has collided since
         predict_collision(i);
         queue_.update(i, event_key(i));
       } else {
@@ -891,17 +897,16 @@ class EventEngine::Impl {
       if (k2 >= 0) prefetch_event_lines(k2);
       // and one level further: the partner's arrays and queue node, k's TC clock and queue node,
       // and the heads of the 9 rows of cells around k (its event predicts from them).
-      // partner_[k] and k's cell are loads prefetched just now (or one event ago, where k was
+      // pred_[k].partner and k's cell are loads prefetched just now (or one event ago, where k was
       // the guess): only these prefetches wait for them (a further level, the partner's cell
       // rows, ran at 0.91x, and 0.96x prefetched at the collision itself). 256 000 particles:
       // 1.030-1.047x for the partner line and rows, 1.069x for the rest; 32 000 (in cache): 1.00x.
-      const std::int32_t q = partner_[k];
+      const std::int32_t q = pred_[k].partner;
       if (q >= 0) {
         __builtin_prefetch(&p_[q]);
         __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(q)]);
         __builtin_prefetch(&last_coll_[q]);
-        __builtin_prefetch(&coll_time_[q]);
-        __builtin_prefetch(&partner_[q]);
+        __builtin_prefetch(&pred_[q]);
         queue_.prefetch(q);
       }
       __builtin_prefetch(&last_coll_[k]);
@@ -923,9 +928,7 @@ class EventEngine::Impl {
   /// partner count and cell.
   void prefetch_event_lines(std::int32_t k) const {
     __builtin_prefetch(&p_[k]);
-    __builtin_prefetch(&partner_[k]);
-    __builtin_prefetch(&coll_time_[k]);
-    __builtin_prefetch(&partner_count_[k]);
+    __builtin_prefetch(&pred_[k]);
     __builtin_prefetch(&lc_[3 * static_cast<std::size_t>(k)]);
   }
 
@@ -933,7 +936,7 @@ class EventEngine::Impl {
     int dim, dir;
     crossing(i, dim, dir);
     if (dim < 0) {  // at rest: no crossing, no collision predicted
-      queue_.update(i, coll_time_[i]);
+      queue_.update(i, pred_[i].time);
       return;
     }
     list_remove(i);
@@ -944,15 +947,15 @@ class EventEngine::Impl {
     list_insert(i);
     if (p_[i].img[dim] > 100 || p_[i].img[dim] < -100) need_wrap_ = true;
     // new neighbours: the face layer at distance r for each distinct pair range r of i's species
-    double best = coll_time_[i];
-    std::int32_t bp = partner_[i];
+    double best = pred_[i].time;
+    std::int32_t bp = pred_[i].partner;
     for (int r : layers_[p_[i].sp]) {
       int lo[3] = {-r, -r, -r}, hi[3] = {r, r, r};
       lo[dim] = hi[dim] = dir * r;
       gather(i, r, face_[r][2 * dim + (dir > 0 ? 1 : 0)], lo, hi);
     }
     best_of_candidates(i, best, bp);
-    if (best < coll_time_[i]) set_collision(i, best, bp);
+    if (best < pred_[i].time) set_collision(i, best, bp);
     queue_.update(i, event_key(i));
   }
 
@@ -1047,16 +1050,14 @@ class EventEngine::Impl {
     auto perm = [&](std::size_t k) { return static_cast<std::size_t>(queue_.scratch(static_cast<std::int32_t>(k), 1)); };
     for (std::size_t k = 0; k < Nz; ++k) queue_.scratch(static_cast<std::int32_t>(perm(k)), 0) = static_cast<std::int32_t>(k);
     for (std::size_t k = 0; k < Nz; ++k)
-      if (partner_[k] >= 0) partner_[k] = queue_.scratch(partner_[k], 0);
+      if (pred_[k].partner >= 0) pred_[k].partner = queue_.scratch(pred_[k].partner, 0);
     // in-place permutation new[i] = old[perm[i]] of every per-particle array, following cycles
     std::vector<bool> done(Nz, false);
     auto move = [&](std::size_t dst, std::size_t src) {
       p_[dst] = p_[src];
       for (int d = 0; d < 3; ++d) lc_[3 * dst + d] = lc_[3 * src + d];
       id_[dst] = id_[src];
-      coll_time_[dst] = coll_time_[src];
-      partner_[dst] = partner_[src];
-      partner_count_[dst] = partner_count_[src];
+      pred_[dst] = pred_[src];
       last_coll_[dst] = last_coll_[src];
       queue_.key_ref(static_cast<std::int32_t>(dst)) = queue_.key(static_cast<std::int32_t>(src));
     };
@@ -1064,10 +1065,10 @@ class EventEngine::Impl {
       if (done[start]) continue;
       const Particle fp = p_[start];
       const std::int16_t fl[3] = {lc_[3 * start], lc_[3 * start + 1], lc_[3 * start + 2]};
-      const std::int32_t fid = id_[start], fpart = partner_[start];
-      const double fct = coll_time_[start], flast = last_coll_[start];
+      const std::int32_t fid = id_[start];
+      const Prediction fpred = pred_[start];
+      const double flast = last_coll_[start];
       const double fkey = queue_.key(static_cast<std::int32_t>(start));
-      const std::uint32_t fpc = partner_count_[start];
       std::size_t i = start;
       for (;;) {
         done[i] = true;
@@ -1075,7 +1076,7 @@ class EventEngine::Impl {
         if (src == start) {
           p_[i] = fp;
           for (int d = 0; d < 3; ++d) lc_[3 * i + d] = fl[d];
-          id_[i] = fid; partner_[i] = fpart; coll_time_[i] = fct; last_coll_[i] = flast; partner_count_[i] = fpc;
+          id_[i] = fid; pred_[i] = fpred; last_coll_[i] = flast;
           queue_.key_ref(static_cast<std::int32_t>(i)) = fkey;
           break;
         }
@@ -1300,7 +1301,7 @@ class EventEngine::Impl {
   std::size_t memory_bytes() const {
     auto b = [](const auto& v) { return v.capacity() * sizeof(typename std::decay_t<decltype(v)>::value_type); };
     return b(p_) + b(lc_) + b(id_) + b(next_) +
-           b(head_) + b(coll_time_) + b(partner_) + b(partner_count_) + b(last_coll_) +
+           b(head_) + b(pred_) + b(last_coll_) +
            queue_.memory_bytes();
   }
 
@@ -1328,9 +1329,8 @@ class EventEngine::Impl {
   bool need_wrap_ = false;
   // particles
   BigVector<Particle> p_;  // one 64-byte cache line per particle
-  BigVector<std::uint32_t> partner_count_;
-  BigVector<double> coll_time_, last_coll_;
-  BigVector<std::int32_t> partner_;
+  BigVector<Prediction> pred_;  // each particle's predicted collision: 16 bytes, one load
+  BigVector<double> last_coll_;
   CalendarQueue queue_;  // one event key per particle: its collision or cell crossing
   std::vector<std::int32_t> cand_j_;  // candidate buffer of gather() / best_of_candidates()
   std::vector<std::uint8_t> cand_w_;
