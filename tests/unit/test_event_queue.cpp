@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <random>
 #include <set>
+#include <string>
 #include <utility>
 
 #include "granmix/engine/event_queue.hpp"
@@ -103,16 +104,18 @@ TEST(CalendarQueue, KeysBeforeTheLastPopped) {
 }
 
 TEST(CalendarQueue, TiesResolveBySmallerIndex) {
-  // keys on a coarse lattice: many exact ties, within a bucket and across rebuilds
-  std::mt19937_64 rng(7);
-  std::uniform_int_distribution<int> d(0, 3);
-  const std::int32_t n = 1000;
-  std::vector<double> keys(n);
-  for (auto& k : keys) k = 0.25 * d(rng);
-  Checked c(keys);
-  int bad = 0;
-  run_workload(c, rng, 50000, 0.5, [&] { return 0.25 * d(rng); }, &bad);
-  EXPECT_EQ(bad, 0);
+  // keys on a coarse lattice: many exact ties, within a bucket and across rebuilds; at sizes on
+  // both sides of CalendarQueue::kSmallN (3 and 6 keys per bucket)
+  for (const std::int32_t n : {1000, 3000}) {
+    std::mt19937_64 rng(7);
+    std::uniform_int_distribution<int> d(0, 3);
+    std::vector<double> keys(n);
+    for (auto& k : keys) k = 0.25 * d(rng);
+    Checked c(keys);
+    int bad = 0;
+    run_workload(c, rng, 50000, 0.5, [&] { return 0.25 * d(rng); }, &bad);
+    EXPECT_EQ(bad, 0) << "n = " << n;
+  }
 }
 
 TEST(CalendarQueue, FollowsARateThatChangesByOrdersOfMagnitude) {
@@ -134,30 +137,33 @@ TEST(CalendarQueue, FollowsARateThatChangesByOrdersOfMagnitude) {
 }
 
 TEST(CalendarQueue, FarKeysAndNeverKeys) {
-  // keys far beyond the window (overflow, a jump over an empty window) and "never" keys
-  std::mt19937_64 rng(3);
-  const std::int32_t n = 300;
-  std::exponential_distribution<double> ex(1.0);
-  std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::vector<double> keys(n);
-  for (auto& k : keys) k = u(rng) < 0.1 ? kNever : ex(rng);
-  Checked c(keys);
-  int bad = 0;
-  run_workload(c, rng, 20000, 0.5,
-               [&] {
-                 const double r = u(rng);
-                 return r < 0.02 ? 1e6 * ex(rng) : (r < 0.05 ? kNever : ex(rng));
-               },
-               &bad);
-  EXPECT_EQ(bad, 0);
-  // every finite key moved far ahead: the window is empty and top() jumps to the smallest
-  const double now = c.key[c.top()];
-  for (std::int32_t i = 0; i < n; ++i)
-    if (c.key[i] < kNever) c.update(i, now + 1e9 + ex(rng));
-  c.top();
-  // only "never" keys: the smallest index among them
-  for (std::int32_t i = 0; i < n; ++i) c.update(i, kNever);
-  EXPECT_EQ(c.top(), 0);
-  c.update(5, 1.0);  // an event again, before the others' "never"
-  EXPECT_EQ(c.top(), 5);
+  // keys far beyond the window (overflow, a jump over an empty window) and "never" keys, at
+  // sizes on both sides of CalendarQueue::kSmallN
+  for (const std::int32_t n : {300, 3000}) {
+    SCOPED_TRACE("n = " + std::to_string(n));
+    std::mt19937_64 rng(3);
+    std::exponential_distribution<double> ex(1.0);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::vector<double> keys(n);
+    for (auto& k : keys) k = u(rng) < 0.1 ? kNever : ex(rng);
+    Checked c(keys);
+    int bad = 0;
+    run_workload(c, rng, 20000, 0.5,
+                 [&] {
+                   const double r = u(rng);
+                   return r < 0.02 ? 1e6 * ex(rng) : (r < 0.05 ? kNever : ex(rng));
+                 },
+                 &bad);
+    EXPECT_EQ(bad, 0);
+    // every finite key moved far ahead: the window is empty and top() jumps to the smallest
+    const double now = c.key[c.top()];
+    for (std::int32_t i = 0; i < n; ++i)
+      if (c.key[i] < kNever) c.update(i, now + 1e9 + ex(rng));
+    c.top();
+    // only "never" keys: the smallest index among them
+    for (std::int32_t i = 0; i < n; ++i) c.update(i, kNever);
+    EXPECT_EQ(c.top(), 0);
+    c.update(5, 1.0);  // an event again, before the others' "never"
+    EXPECT_EQ(c.top(), 5);
+  }
 }

@@ -7,7 +7,7 @@
 /// bucket `cur`, and keys beyond it wait in an overflow list that is redistributed once per
 /// revolution of the window. Every update is O(1) (unlink from one doubly linked bucket list, link
 /// into another); the smallest key is found by a scan of the current bucket, which holds about
-/// kPerBucket keys. The binary heap it replaces sifted through log2 N levels per update, at random
+/// per_bucket() keys. The binary heap it replaces sifted through log2 N levels per update, at random
 /// places of a 12 N-byte array.
 ///
 /// Exact: top() returns the particle with the smallest key, ties resolved by the smaller particle
@@ -16,7 +16,7 @@
 ///
 /// Width: rebuild() sets w from the keys' spread (keys ahead of the smallest are roughly
 /// exponential, so about n w / mean(key - min) keys fall in the front bucket), and every revolution
-/// checks the measured keys per bucket: outside [kPerBucket / 4, 4 kPerBucket] it rebuilds with the
+/// checks the measured keys per bucket: outside [per_bucket() / 4, 4 per_bucket()] it rebuilds with the
 /// measured rate (a run without rescaling slows down as it cools).
 #include <algorithm>
 #include <cmath>
@@ -31,10 +31,21 @@ namespace granmix::engine {
 
 class CalendarQueue {
  public:
-  /// Target mean number of keys per bucket. Instructions of a whole run (callgrind,
-  /// `bench_event 256 1 300` and `bench_event 32000 1 6`): 1.5 and 6 both cost 0.2-0.4 % more
-  /// than 3 at either size; timings could not tell them apart.
-  static constexpr double kPerBucket = 3.0;
+  /// Target mean number of keys per bucket at the front (per_bucket()). With nb ~ N/2 buckets the window spans
+  /// about nb kPerBucket / N = kPerBucket / 2 mean key spreads, and every key set beyond it goes
+  /// through the overflow list, whose walk once per revolution chases one node after another:
+  /// at 3 (a window of 1.5 spreads) half of all updates landed there, and perf put 2.6 % of a
+  /// 32 000-particle run in redistribute(). 6 (a window of 3 spreads: a third of the updates)
+  /// against 3, in one process (scripts/event_ab.sh HEAD): 1.074x and 1.056x at `32000 1 40`,
+  /// 1.068x and 1.057x at `256000 1 20`, 1.085x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12
+  /// 1.073x and 1.030-1.037x (longer bucket scans), 4 1.068x and 1.032x. (Earlier, callgrind had
+  /// counted 0.2-0.4 % more instructions at 1.5 and 6 than at 3: the walk's cost is its misses.)
+  /// Where the nodes stay in cache the walk is cheap and the longer scans are not: at N = 2000, 6
+  /// ran 0.967x, 0.972x and 0.978x; at 256 1.007x, 4000 1.013x, 8000 1.009x, 16 000 1.039x. So
+  /// kPerBucketSmall up to kSmallN keys, kPerBucket above.
+  static constexpr double kPerBucket = 6.0;
+  static constexpr double kPerBucketSmall = 3.0;
+  static constexpr std::int32_t kSmallN = 2048;
 
   /// n particles, every key +infinity; set the keys with key_ref() and call rebuild().
   void assign(std::int32_t n) {
@@ -44,8 +55,11 @@ class CalendarQueue {
     nb_ = nb;
     mask_ = nb - 1;
     head_.assign(static_cast<std::size_t>(nb_) + 1, -1);
+    per_bucket_ = n <= kSmallN ? kPerBucketSmall : kPerBucket;
     forget_cached();
   }
+  /// The target keys per bucket for this size (kPerBucket or kPerBucketSmall).
+  double per_bucket() const { return per_bucket_; }
   std::int32_t size() const { return static_cast<std::int32_t>(node_.size()); }
   /// The key of particle i (writing it is allowed only before rebuild()).
   double key(std::int32_t i) const { return node_[i].key; }
@@ -62,7 +76,7 @@ class CalendarQueue {
         sum += nd.key - kmin;
         ++n;
       }
-    double w = n > 0 ? kPerBucket * (sum / static_cast<double>(n)) / static_cast<double>(n) : 1.0;
+    double w = n > 0 ? per_bucket_ * (sum / static_cast<double>(n)) / static_cast<double>(n) : 1.0;
     relink(w, kmin);
   }
 
@@ -212,12 +226,12 @@ class CalendarQueue {
     if (ahead_ >= 0) __builtin_prefetch(&node_[static_cast<std::size_t>(ahead_)]);
   }
 
-  /// Once per revolution: keys per bucket far from kPerBucket -> relink with the measured rate.
+  /// Once per revolution: keys per bucket far from per_bucket() -> relink with the measured rate.
   bool retune() {
     const double per = static_cast<double>(pops_) / static_cast<double>(nb_);
     pops_ = 0;
-    if (per >= kPerBucket / 4.0 && per <= 4.0 * kPerBucket) return false;
-    const double w = w_ * kPerBucket / std::max(per, 1.0 / static_cast<double>(nb_));
+    if (per >= per_bucket_ / 4.0 && per <= 4.0 * per_bucket_) return false;
+    const double w = w_ * per_bucket_ / std::max(per, 1.0 / static_cast<double>(nb_));
     relink(w, cur_ * w_);  // the current bucket's start: no key is below it
     return true;
   }
@@ -263,6 +277,7 @@ class CalendarQueue {
   std::int64_t cur_ = 0;              ///< absolute bucket number of the current bucket
   std::int64_t redistribute_at_ = 1;  ///< cur_ at the next redistribution of the overflow list
   double w_ = 1.0, inv_w_ = 1.0;
+  double per_bucket_ = kPerBucket;
   std::uint64_t pops_ = 0;  ///< top() searches since the last revolution
   std::int32_t top_ = -1;   ///< cached top(), -1 when unknown
   std::int32_t second_ = -1;  ///< second_hint()
