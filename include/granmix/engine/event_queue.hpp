@@ -34,10 +34,10 @@ class CalendarQueue {
   /// Target mean number of keys per bucket at the front (per_bucket()). With nb ~ N/2 buckets the window spans
   /// about nb kPerBucket / N = kPerBucket / 2 mean key spreads, and every key set beyond it goes
   /// through the overflow list, whose walk once per revolution chases one node after another:
-  /// at 3 (a window of 1.5 spreads) half of all updates landed there, and perf put 2.6 % of a
-  /// 32 000-particle run in redistribute(). 6 (a window of 3 spreads: a third of the updates)
-  /// against 3, in one process (scripts/event_ab.sh HEAD): 1.074x and 1.056x at `32000 1 40`,
-  /// 1.068x and 1.057x at `256000 1 20`, 1.085x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12
+  /// at 3 (a window of 1.5 spreads) 20 % of all links went there (`bench_event 32000 1 60`,
+  /// counted), and perf put 2.6 % of the run in redistribute(). 6 (a window of 3 spreads: 6 % of
+  /// the links) against 3, in one process (scripts/event_ab.sh HEAD): 1.074x and 1.056x at `32000 1 40`,
+  /// 1.068x and 1.057x at `256000 1 20`, 1.028-1.048x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12
   /// 1.073x and 1.030-1.037x (longer bucket scans), 4 1.068x and 1.032x. (Earlier, callgrind had
   /// counted 0.2-0.4 % more instructions at 1.5 and 6 than at 3: the walk's cost is its misses.)
   /// Where the nodes stay in cache the walk is cheap and the longer scans are not: at N = 2000, 6
