@@ -7,8 +7,8 @@
 /// bucket `cur`, and keys beyond it wait in an overflow list that is redistributed once per
 /// revolution of the window. Every update is O(1) (unlink from one doubly linked bucket list, link
 /// into another); the smallest key is found by a scan of the current bucket, which holds about
-/// per_bucket() keys. The binary heap it replaces sifted through log2 N levels per update, at random
-/// places of a 12 N-byte array.
+/// per_bucket() keys. The binary heap it replaces sifted through log2 N levels per update, at
+/// random places of a 12 N-byte array.
 ///
 /// Exact: top() returns the particle with the smallest key, ties resolved by the smaller particle
 /// index (so the order of events does not depend on the bucket width or on the insertion order).
@@ -16,8 +16,8 @@
 ///
 /// Width: rebuild() sets w from the keys' spread (keys ahead of the smallest are roughly
 /// exponential, so about n w / mean(key - min) keys fall in the front bucket), and every revolution
-/// checks the measured keys per bucket: outside [per_bucket() / 4, 4 per_bucket()] it rebuilds with the
-/// measured rate (a run without rescaling slows down as it cools).
+/// checks the measured keys per bucket: outside [per_bucket() / 4, 4 per_bucket()] it rebuilds
+/// with the measured rate (a run without rescaling slows down as it cools).
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
@@ -31,14 +31,17 @@ namespace granmix::engine {
 
 class CalendarQueue {
  public:
-  /// Target mean number of keys per bucket at the front (per_bucket()). With nb ~ N/2 buckets the window spans
-  /// about nb kPerBucket / N = kPerBucket / 2 mean key spreads, and every key set beyond it goes
-  /// through the overflow list, whose walk once per revolution chases one node after another:
-  /// at 3 (a window of 1.5 spreads) 20 % of all links went there (`bench_event 32000 1 60`,
-  /// counted), and perf put 2.6 % of the run in redistribute(). 6 (a window of 3 spreads: 6 % of
-  /// the links) against 3, in one process (scripts/event_ab.sh HEAD): 1.074x and 1.056x at `32000 1 40`,
-  /// 1.068x and 1.057x at `256000 1 20`, 1.028-1.048x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12
-  /// 1.073x and 1.030-1.037x (longer bucket scans), 4 1.068x and 1.032x. (Earlier, callgrind had
+  /// Target mean number of keys per bucket at the front (per_bucket()). With nb ~ N/2 buckets
+  /// the window spans about nb kPerBucket / N = kPerBucket / 2 mean key spreads, and every key
+  /// set beyond it goes through the overflow list, whose walk once per revolution chases one node
+  /// after another: at 3 (a window of 1.5 spreads) 20 % of all links went there (counted in
+  /// `bench_event 32000 1 60`), and perf put 2.6 % of the run in redistribute(). 6 (a window of
+  /// 3 spreads: 6 % of the links) against 3, in one process (scripts/event_ab.sh HEAD, slow
+  /// spells): 1.074x and 1.056x at `32000 1 40`, 1.068x and 1.057x at `256000 1 20`,
+  /// 1.028-1.048x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12 1.073x and 1.030-1.037x (longer
+  /// bucket scans), 4 1.068x and 1.032x. In a fast spell, where the walk's loads hit, 6 gave
+  /// 1.005-1.010x at 32 000 and 1.068x at 256 000 (against the build before both of the
+  /// 2026-12-21 fourth session's queue and record steps). (Earlier, callgrind had
   /// counted 0.2-0.4 % more instructions at 1.5 and 6 than at 3: the walk's cost is its misses.)
   /// Where the nodes stay in cache the walk is cheap and the longer scans are not: at N = 2000, 6
   /// ran 0.967x, 0.972x and 0.978x; at 256 1.007x, 4000 1.013x, 8000 1.009x, 16 000 1.039x. So
