@@ -4,6 +4,11 @@
 /// Usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]
 /// Prints collisions/s, events per collision, peak RSS per particle (above the process baseline)
 /// and the engine's own array bytes per particle.
+/// GRANMIX_BENCH_WARM=1: the baseline is taken after a 500-particle engine of the same scene has
+/// been built, run for 2 cpp and destroyed, so that what any engine touches once whatever its
+/// size (code pages of the engine and its initial-state generator, the allocator's arena; about
+/// 0.58 MB here) is in the baseline and the peak above it is the per-particle part. Without it the
+/// baseline is the process at start (the README's figures before 2026-12-21, fourth session).
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -65,13 +70,22 @@ int main(int argc, char** argv) try {
   const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;
   const bool reference = argc > 4 && std::atoi(argv[4]) != 0;
   const std::string simd = argc > 5 ? argv[5] : "auto";  // engine.simd: auto, avx512, sse2
-  const long long base = rss_bytes("VmRSS:");
+  const char* warm_env = std::getenv("GRANMIX_BENCH_WARM");
+  const bool warm = warm_env != nullptr && std::strcmp(warm_env, "1") == 0;
+  long long base = rss_bytes("VmRSS:");
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, ratio, 0.2, 0.9, 0.9, 0.9);
   sc.engine.reference = reference;
   sc.engine.simd = simd;
   const auto box = granmix::core::box_for_count(sc.mixture, N);
   if (simd == "ab") return ab(sc, box, cpp);
+  if (warm) {
+    {
+      granmix::engine::EventEngine w(sc, granmix::core::box_for_count(sc.mixture, 500), 2);
+      w.advance_to_cpp(2.0);
+    }
+    base = rss_bytes("VmRSS:");
+  }
   const auto t0 = std::chrono::steady_clock::now();
   granmix::engine::EventEngine e(sc, box, 1);
   const auto t1 = std::chrono::steady_clock::now();
@@ -86,8 +100,9 @@ int main(int argc, char** argv) try {
   std::printf("setup_s=%.3f run_s=%.3f collisions=%.0f\n", setup, secs, coll);
   std::printf("collisions_per_second=%.4g\n", coll / secs);
   std::printf("events_per_collision=%.4f\n", static_cast<double>(e.events()) / coll);
-  std::printf("peak_rss_bytes_per_particle=%.1f (above a baseline of %lld bytes)\n",
-              static_cast<double>(peak - base) / static_cast<double>(N), base);
+  std::printf("peak_rss_bytes_per_particle=%.1f (above a baseline of %lld bytes%s)\n",
+              static_cast<double>(peak - base) / static_cast<double>(N), base,
+              warm ? ", after a 500-particle warm-up engine" : "");
   std::printf("engine_bytes_per_particle=%.1f\n", static_cast<double>(e.memory_bytes()) / static_cast<double>(N));
   std::printf("min_gap=%.3g\n", e.min_gap());
   return e.min_gap() < -1e-9 ? 1 : 0;

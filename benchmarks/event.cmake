@@ -2,6 +2,11 @@
 # ctest on a tiny system so it never rots; run it by hand for the real figures, e.g.
 #   bench_event 32000 1 100    bench_event 256000 3 100
 granmix_add_driver(bench_event bench_event.cpp LIBS granmix_event QUICK 2000 3 5)
+# The peak memory above a warmed-up baseline (GRANMIX_BENCH_WARM=1: a 500-particle engine first).
+add_test(NAME bench.bench_event_warm.quick
+         COMMAND ${CMAKE_COMMAND} -E env GRANMIX_BENCH_WARM=1 $<TARGET_FILE:bench_event> 2000 1 3)
+set_tests_properties(bench.bench_event_warm.quick PROPERTIES LABELS bench TIMEOUT 300
+                     PASS_REGULAR_EXPRESSION "peak_rss_bytes_per_particle=[0-9.]+ \\(above a baseline of [0-9]+ bytes, after a 500-particle warm-up engine\\)")
 # The in-process comparison of the two pair-time loops (bench_event ... ab; it says so and
 # succeeds where the CPU has no AVX-512), and scripts/bench_alternate.sh, the alternating
 # rounds behind the README's ratios (unpinned here: GRANMIX_BENCH_CORE empty), each tiny.
