@@ -5,9 +5,10 @@
 /// Prints collisions/s, events per collision, peak RSS per particle (above the process baseline)
 /// and the engine's own array bytes per particle.
 /// GRANMIX_BENCH_WARM=1: the baseline is taken after a 500-particle engine of the same scene has
-/// been built, run for 2 cpp and destroyed, so that what any engine touches once whatever its
-/// size (code pages of the engine and its initial-state generator, the allocator's arena; about
-/// 0.58 MB here) is in the baseline and the peak above it is the per-particle part. Without it the
+/// been built, run for 2 cpp and destroyed, so that what the process touches once whatever the
+/// engine's size is in the baseline and the peak above it is the per-particle part. Here that is
+/// about 0.58 MB, nearly all file-backed (RssFile of /proc/self/status grew by 0.52 MB from the
+/// process start to the warm baseline: program and library code faulted in; RssAnon by 82 KB). Without it the
 /// baseline is the process at start (the README's figures before 2026-12-21, fourth session).
 #include <chrono>
 #include <cstdio>
