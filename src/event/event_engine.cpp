@@ -46,6 +46,17 @@ template <class T>
 using BigVector = std::vector<T, core::HugePageAllocator<T>>;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kResortCpp = 10.0;  ///< re-sort the particles into cell order every 10 cpp (fast path)
+/// The cell gather reads the first two list entries of every cell in passes of independent loads,
+/// instead of three, for up to this many particles at up to this many per cell (N / M^3): there
+/// everything is in cache, the third pass costs more than the rare walk of a longer list saves
+/// (Poisson occupancy 0.4: 0.8 % of the cells hold three or more, 6 % two or more). In one process
+/// against three entries everywhere (scripts/event_ab.sh HEAD, 2026-12-21): 1.049x at N = 256
+/// (0.5 per cell), 1.050x and 1.081x at 2000, 1.045x at 8000 (0.41 per cell); but 1.010x at
+/// 16 000 and 0.991-1.007x at 32 000, 0.937x at 256 000 (out of cache the walk's loads miss one
+/// after another), and at size ratio 3 (0.75-0.91 per cell) 0.906x at 2000, 0.953x at 256, 0.881x
+/// at 32 000.
+constexpr std::int32_t kTwoEntriesMaxN = 8192;
+constexpr double kTwoEntriesMaxFill = 0.55;
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
 /// then shrink by at most 4x between rescales: no precision is lost, times only stretch).
 constexpr double kRescaleBelow = 1.0 / 16.0;
@@ -427,6 +438,8 @@ class EventEngine::Impl {
   }
 
   void build_cells() {
+    const double cells = static_cast<double>(M_) * M_ * M_;
+    two_entries_ = N_ <= kTwoEntriesMaxN && static_cast<double>(N_) <= kTwoEntriesMaxFill * cells;
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
     next_.assign(static_cast<std::size_t>(N_) + 1, -1);  // next_[0] = -1 forever (the link of 'no particle')
     lc_.assign(static_cast<std::size_t>(3) * N_, 0);
@@ -551,6 +564,15 @@ class EventEngine::Impl {
   /// itself may be among them: its pair time with itself is kNever (r = 0, v = 0: not approaching),
   /// so it is kept as a harmless candidate rather than tested for in every cell.
   void gather_cells(int self, const int* off, const std::uint8_t* code, int K) {
+    if (two_entries_) gather_cells_e<2>(self, off, code, K);
+    else gather_cells_e<3>(self, off, code, K);
+  }
+  /// gather_cells() reading the first E list entries of every cell in passes of independent loads
+  /// (E = 2 or 3), the rest of a longer list by a walk. The candidates and their order are the
+  /// same for both; see two_entries_ for which runs where.
+  template <int E>
+  void gather_cells_e(int self, const int* off, const std::uint8_t* code, int K) {
+    static_assert(E == 2 || E == 3, "two or three list entries per pass");
     std::size_t n = ncand_;
     if (n + 3 * static_cast<std::size_t>(K) > cand_j_.size()) grow_candidates(n + 3 * static_cast<std::size_t>(K));
     std::int32_t* cj = cand_j_.data();
@@ -563,8 +585,8 @@ class EventEngine::Impl {
     auto line = [p](std::int32_t j) {
       return reinterpret_cast<const void*>(p + static_cast<std::uintptr_t>(static_cast<std::intptr_t>(j)) * sizeof(Particle));
     };
-    // Three passes over the cells, each a set of independent loads (so their misses overlap),
-    // instead of one chain head -> next -> next per cell: the first three list entries of every
+    // E passes over the cells, each a set of independent loads (so their misses overlap),
+    // instead of one chain head -> next -> next per cell: the first E list entries of every
     // cell (next_[-1 + 1] = -1 makes the reads after an empty entry valid; cells hold ~0.5).
     constexpr int kChunk = 32;
     for (int k0 = 0; k0 < K; k0 += kChunk) {
@@ -575,21 +597,25 @@ class EventEngine::Impl {
         e1[k - k0] = next[e0[k - k0]];
         __builtin_prefetch(line(e0[k - k0]));  // the evaluation loads them: start the misses now
       }
+      if (E == 3)  // (with E = 2 the second entries are not prefetched: small systems, in cache)
+        for (int k = k0; k < k1; ++k) {
+          e2[k - k0] = next[e1[k - k0]];
+          __builtin_prefetch(line(e1[k - k0]));
+        }
       for (int k = k0; k < k1; ++k) {
-        e2[k - k0] = next[e1[k - k0]];
-        __builtin_prefetch(line(e1[k - k0]));
-      }
-      for (int k = k0; k < k1; ++k) {
-        const std::int32_t h0 = e0[k - k0], h1 = e1[k - k0], h2 = e2[k - k0];
+        const std::int32_t h0 = e0[k - k0], h1 = e1[k - k0], h2 = E == 3 ? e2[k - k0] : -1;
         const std::uint8_t w = code[k];
         cj[n] = h0; cw[n] = w;
         n += static_cast<std::uint32_t>(h0) >> 31 ^ 1u;
         cj[n] = h1; cw[n] = w;
         n += static_cast<std::uint32_t>(h1) >> 31 ^ 1u;
-        cj[n] = h2; cw[n] = w;
-        n += static_cast<std::uint32_t>(h2) >> 31 ^ 1u;
-        if (__builtin_expect(h2 >= 0, 0)) {
-          for (std::int32_t j = next[h2]; j >= 0; j = next[j]) {
+        if (E == 3) {
+          cj[n] = h2; cw[n] = w;
+          n += static_cast<std::uint32_t>(h2) >> 31 ^ 1u;
+        }
+        const std::int32_t last = E == 3 ? h2 : h1;  // the last entry read: more follow it?
+        if (__builtin_expect(last >= 0, 0)) {
+          for (std::int32_t j = next[last]; j >= 0; j = next[j]) {
             if (n + 1 + 3 * static_cast<std::size_t>(K) > cand_j_.size()) {
               grow_candidates(n + 1 + 3 * static_cast<std::size_t>(K));
               cj = cand_j_.data();
@@ -1322,6 +1348,7 @@ class EventEngine::Impl {
   std::vector<Stencil> cube_;                // cube_[r]: neighbour-cell table of [-r, r]^3
   std::vector<std::array<Stencil, 6>> face_;  // face_[r][2 d + (dir > 0)]: of the face layer
   BigVector<std::int32_t> head_;
+  bool two_entries_ = false;  // gather_cells() reads two list entries per cell in passes, else three
   BigVector<std::int32_t> next_;  // link of particle j at next_[j + 1]; next_[0] = -1 (see gather())
   BigVector<std::int16_t> lc_;
   BigVector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
@@ -1403,6 +1430,7 @@ std::uint64_t EventEngine::collisions() const { return impl_->ncoll_; }
 std::uint64_t EventEngine::events() const { return impl_->events_; }
 double EventEngine::time() const { return impl_->now_; }
 int EventEngine::cells_per_side() const { return impl_->reference_ ? 0 : impl_->M_; }
+int EventEngine::gather_entries() const { return impl_->reference_ ? 0 : (impl_->two_entries_ ? 2 : 3); }
 std::size_t EventEngine::memory_bytes() const { return impl_->memory_bytes(); }
 
 }  // namespace granmix::engine

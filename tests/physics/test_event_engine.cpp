@@ -222,6 +222,32 @@ TEST(EventEngine, FastPathMatchesReferenceWithFineCells) {
   fast_matches_reference(true, m, 2000, 5000);  // 5000: the all-pairs reference is O(N) per prediction
 }
 
+TEST(EventEngine, FastPathMatchesReferenceWithTwoEntryGather) {
+  // Equal sizes, N = 500, phi = 0.2: about 0.4 particles per cell, where the cell gather reads
+  // two list entries per cell in its passes instead of three (EventEngine::gather_entries; the
+  // tests above run the three-entry form). Same bitwise agreement over the first 10^4 collisions.
+  const Mixture m = Mixture::binary(0.5, 2.0, 1.0, 0.2, 0.9, 0.9, 0.9);
+  const BoxCount box = granmix::core::box_for_count(m, 500);
+  EventEngine probe(scene_for(m), box, 1);
+  ASSERT_EQ(probe.gather_entries(), 2) << "this system no longer takes the two-entry gather: choose another";
+  fast_matches_reference(true, m, 500, 10000);
+}
+
+TEST(EventEngine, GatherEntriesFollowSizeAndFill) {
+  // The three-entry gather where a cell often holds more (size ratio 3) or the arrays leave the
+  // cache (N above 8192); the reference mode gathers nothing.
+  EXPECT_EQ(EventEngine(scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9)),
+                        granmix::core::box_for_count(Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9), 2000), 1)
+                .gather_entries(),
+            3);
+  const Mixture eq = Mixture::binary(0.5, 2.0, 1.0, 0.2, 0.9, 0.9, 0.9);
+  EXPECT_EQ(EventEngine(scene_for(eq), granmix::core::box_for_count(eq, 2000), 1).gather_entries(), 2);
+  EXPECT_EQ(EventEngine(scene_for(eq), granmix::core::box_for_count(eq, 16000), 1).gather_entries(), 3);
+  auto sc = scene_for(eq);
+  sc.engine.reference = true;
+  EXPECT_EQ(EventEngine(sc, granmix::core::box_for_count(eq, 200), 1).gather_entries(), 0);
+}
+
 TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
   // engine.simd only changes how many pair times are computed at once: each lane does the IEEE
   // operations of the scalar pair time in its order (no FMA contraction: -ffp-contract=off on the

@@ -98,6 +98,10 @@ class EventEngine final : public Engine {
   double time() const;
   /// Cells per side (0 in reference mode) and the per-pair search ranges.
   int cells_per_side() const;
+  /// List entries per cell that the cell gather reads in passes of independent loads (2 in small
+  /// systems with sparse cells, else 3; the rest of a longer list by a walk); 0 in reference mode.
+  /// The same candidates in the same order either way: a tuning choice, exposed for tests.
+  int gather_entries() const;
   /// Bytes of heap memory held by the particle, cell and queue arrays.
   std::size_t memory_bytes() const;
 
