@@ -50,11 +50,12 @@ constexpr double kResortCpp = 10.0;  ///< re-sort the particles into cell order 
 /// instead of three, for up to this many particles at up to this many per cell (N / M^3): there
 /// everything is in cache, the third pass costs more than the rare walk of a longer list saves
 /// (Poisson occupancy 0.4: 0.8 % of the cells hold three or more, 6 % two or more). In one process
-/// against three entries everywhere (scripts/event_ab.sh HEAD, 2026-12-21): 1.049x at N = 256
+/// (scripts/event_ab.sh HEAD, 2026-12-21), two entries everywhere against three: 1.049x at N = 256
 /// (0.5 per cell), 1.050x and 1.081x at 2000, 1.045x at 8000 (0.41 per cell); but 1.010x at
 /// 16 000 and 0.991-1.007x at 32 000, 0.937x at 256 000 (out of cache the walk's loads miss one
 /// after another), and at size ratio 3 (0.75-0.91 per cell) 0.906x at 2000, 0.953x at 256, 0.881x
-/// at 32 000.
+/// at 32 000. With these limits: 1.029x and 1.048x at 256, 1.057x at 1000, 1.043x and 1.049x at
+/// 2000, 1.046x at 4000, 1.021x at 8000, and the three-entry systems as before.
 constexpr std::int32_t kTwoEntriesMaxN = 8192;
 constexpr double kTwoEntriesMaxFill = 0.55;
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
