@@ -58,6 +58,14 @@ constexpr double kResortCpp = 10.0;  ///< re-sort the particles into cell order 
 /// 2000, 1.046x at 4000, 1.021x at 8000, and the three-entry systems as before.
 constexpr std::int32_t kTwoEntriesMaxN = 8192;
 constexpr double kTwoEntriesMaxFill = 0.55;
+/// step() prefetches the next events' lines beyond what the next event reads first (the partner's
+/// arrays, the queue nodes, the cell-row heads, the guessed event after it) only above this many
+/// particles: below it the engine's arrays (130 B per particle) stay in the L2 cache, and the
+/// prefetches are only instructions. In one process against prefetching at every size
+/// (scripts/event_ab.sh HEAD, 2026-12-21): 1.047x at N = 256, 1.027x at 1000, 1.032-1.037x at
+/// 2000, 1.025x at 256 with size ratio 3, 0.996x at 2000 with size ratio 3 (an A/A run there:
+/// 0.991x), 1.008x at 4000; but 0.961x at 8000, where the arrays pass 1 MB.
+constexpr std::int32_t kPrefetchNextMinN = 4096;
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
 /// then shrink by at most 4x between rescales: no precision is lost, times only stretch).
 constexpr double kRescaleBelow = 1.0 / 16.0;
@@ -441,6 +449,7 @@ class EventEngine::Impl {
   void build_cells() {
     const double cells = static_cast<double>(M_) * M_ * M_;
     two_entries_ = N_ <= kTwoEntriesMaxN && static_cast<double>(N_) <= kTwoEntriesMaxFill * cells;
+    prefetch_next_ = N_ > kPrefetchNextMinN;
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
     next_.assign(static_cast<std::size_t>(N_) + 1, -1);  // next_[0] = -1 forever (the link of 'no particle')
     lc_.assign(static_cast<std::size_t>(3) * N_, 0);
@@ -917,7 +926,7 @@ class EventEngine::Impl {
     // the next event's particle: start its (random, usually missing) loads now
     const std::int32_t k = queue_.top();
     prefetch_event_lines(k);
-    if (!reference_) {
+    if (!reference_ && prefetch_next_) {
       // the one after it (a guess: the second key of the bucket searched), so that the loads
       // below, one event later, find its lines (256 000 particles: 1.038-1.050x)
       const std::int32_t k2 = queue_.second_hint();
@@ -1350,6 +1359,7 @@ class EventEngine::Impl {
   std::vector<std::array<Stencil, 6>> face_;  // face_[r][2 d + (dir > 0)]: of the face layer
   BigVector<std::int32_t> head_;
   bool two_entries_ = false;  // gather_cells() reads two list entries per cell in passes, else three
+  bool prefetch_next_ = true;  // step() prefetches for the next events (see kPrefetchNextMinN)
   BigVector<std::int32_t> next_;  // link of particle j at next_[j + 1]; next_[0] = -1 (see gather())
   BigVector<std::int16_t> lc_;
   BigVector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle

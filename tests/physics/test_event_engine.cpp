@@ -251,13 +251,14 @@ TEST(EventEngine, GatherEntriesFollowSizeAndFill) {
 TEST(EventEngine, SimdPathsGiveBitwiseTheSameRun) {
   // engine.simd only changes how many pair times are computed at once: each lane does the IEEE
   // operations of the scalar pair time in its order (no FMA contraction: -ffp-contract=off on the
-  // engine's source), so 2 x 10^5 collisions of 4000 particles (binary, size ratio 3, phi = 0.2,
+  // engine's source), so 2 x 10^5 collisions of 6000 particles (binary, size ratio 3, phi = 0.2,
   // with rescaling and the re-sorts into cell order) must give the same log to the last bit.
-  // Where the CPU has only SSE2 there is one path and nothing to compare.
+  // Where the CPU has only SSE2 there is one path and nothing to compare. (6000: above the size
+  // up to which step() leaves out its look-ahead prefetches, so a test runs them too.)
   const auto paths = simd_paths();
   if (paths.size() < 2) GTEST_SKIP() << "this CPU runs only the SSE2 loop";
   const Mixture m = Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9);
-  const BoxCount box = granmix::core::box_for_count(m, 4000);
+  const BoxCount box = granmix::core::box_for_count(m, 6000);
   const auto init = granmix::core::make_initial_state(m, box, 5);
   Scene sc = scene_for(m);
   std::vector<std::vector<granmix::engine::CollisionRecord>> logs;
