@@ -23,6 +23,7 @@
 #include "granmix/core/initial_state.hpp"
 #include "granmix/engine/event.hpp"
 #include "alternate_chunks.hpp"
+#include "driver_args.hpp"
 
 namespace {
 /// Resident set size in bytes: peak (VmHWM) or current (VmRSS) from /proc/self/status (0 if unavailable).
@@ -61,11 +62,7 @@ int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) 
 }  // namespace
 
 int main(int argc, char** argv) try {
-  for (int i = 1; i < argc; ++i)
-    if (argv[i][0] == '-' && !(argv[i][1] >= '0' && argv[i][1] <= '9')) {
-      std::printf("usage: bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]\n");
-      return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
-    }
+  if (const int code = granmix::bench::usage_exit_code(argc, argv, "bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]"); code >= 0) return code;
   const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
   const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
   const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;

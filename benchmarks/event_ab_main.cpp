@@ -8,7 +8,6 @@
 /// Usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <exception>
 #include <string>
 
@@ -16,13 +15,10 @@
 #include "granmix/engine/event.hpp"
 #include "granmix/engine_rev/event.hpp"
 #include "alternate_chunks.hpp"
+#include "driver_args.hpp"
 
 int main(int argc, char** argv) try {
-  for (int i = 1; i < argc; ++i)
-    if (argv[i][0] == '-' && !(argv[i][1] >= '0' && argv[i][1] <= '9')) {
-      std::printf("usage: event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]\n");
-      return std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0 ? 0 : 2;
-    }
+  if (const int code = granmix::bench::usage_exit_code(argc, argv, "event_ab [N=32000] [size_ratio=1] [cpp=40] [simd=auto] [chunk=0.1]"); code >= 0) return code;
   const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
   const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
   const double cpp = argc > 3 ? std::atof(argv[3]) : 40.0;

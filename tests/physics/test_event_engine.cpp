@@ -236,10 +236,8 @@ TEST(EventEngine, FastPathMatchesReferenceWithTwoEntryGather) {
 TEST(EventEngine, GatherEntriesFollowSizeAndFill) {
   // The three-entry gather where a cell often holds more (size ratio 3) or the arrays leave the
   // cache (N above 8192); the reference mode gathers nothing.
-  EXPECT_EQ(EventEngine(scene_for(Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9)),
-                        granmix::core::box_for_count(Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9), 2000), 1)
-                .gather_entries(),
-            3);
+  const Mixture r3 = Mixture::binary(0.5, 2.0, 3.0, 0.2, 0.9, 0.9, 0.9);
+  EXPECT_EQ(EventEngine(scene_for(r3), granmix::core::box_for_count(r3, 2000), 1).gather_entries(), 3);
   const Mixture eq = Mixture::binary(0.5, 2.0, 1.0, 0.2, 0.9, 0.9, 0.9);
   EXPECT_EQ(EventEngine(scene_for(eq), granmix::core::box_for_count(eq, 2000), 1).gather_entries(), 2);
   EXPECT_EQ(EventEngine(scene_for(eq), granmix::core::box_for_count(eq, 16000), 1).gather_entries(), 3);
