@@ -38,7 +38,7 @@ class CalendarQueue {
   /// `bench_event 32000 1 60`), and perf put 2.6 % of the run in redistribute(). 6 (a window of
   /// 3 spreads: 6 % of the links) against 3, in one process (scripts/event_ab.sh HEAD, slow
   /// spells): 1.074x and 1.056x at `32000 1 40`, 1.068x and 1.057x at `256000 1 20`,
-  /// 1.028-1.048x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12 1.073x and 1.030-1.037x (longer
+  /// 1.028-1.048x at `32000 3 40`; 8 gave 1.074x and 1.067x, 12 1.062-1.073x and 1.030-1.037x (longer
   /// bucket scans), 4 1.068x and 1.032x. In a fast spell, where the walk's loads hit, 6 gave
   /// 1.005-1.010x at 32 000 and 1.068x at 256 000 (against the build before both of the
   /// 2026-12-21 fourth session's queue and record steps). (Earlier, callgrind had
