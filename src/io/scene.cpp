@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iomanip>
 #include <limits>
@@ -449,10 +450,16 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
 }
 
 core::Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
+  // a folder opens as an empty stream on Linux: it would read as an empty scene and fail on
+  // the first required key instead of saying what is wrong
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec))
+    throw InputError("scene file " + path + " is a folder, not a TOML file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("scene file " + path + " cannot be read (missing or not readable)");
   std::ostringstream ss;
   ss << in.rdbuf();
+  if (in.bad()) throw InputError("scene file " + path + " cannot be read (read error)");
   return parse_scene(ss.str(), path, overrides);
 }
 

@@ -143,6 +143,9 @@ TEST(Cli, SceneErrorsExit2WithMessage) {
   const auto r = run("scene check /nonexistent/scene.toml");
   EXPECT_EQ(r.status, 2);
   EXPECT_NE(r.out.find("cannot be read"), std::string::npos);
+  const auto dir = run("scene check /tmp");  // a folder, which opens as an empty stream
+  EXPECT_EQ(dir.status, 2);
+  EXPECT_NE(dir.out.find("/tmp is a folder"), std::string::npos) << dir.out;
   const auto bad = run("scene check " + write_scene("bad", "[mixture]\nx1 = 0.1\nphi = [0.2\n"));
   EXPECT_EQ(bad.status, 2);
   EXPECT_NE(bad.out.find(":3:"), std::string::npos) << bad.out;  // line 3 of the file
