@@ -30,7 +30,11 @@ std::string num(double v) {
 class Grid {
  public:
   Grid(double L, double smax, std::size_t n) : L_(L) {
-    M_ = static_cast<int>(std::floor(L / smax));
+    // cells at least smax wide (a sphere's overlaps are then in its 27 cells), and at most
+    // ~4 per particle: a dilute box (phi = 1e-9 at N = 200 has L = 4700 sigma) would otherwise
+    // ask for L^3 cells (10^11 there). Wider cells are still correct, only slower.
+    const double per_side = std::cbrt(std::max(27.0, 4.0 * static_cast<double>(n)));
+    M_ = static_cast<int>(std::min(std::floor(L / smax), std::floor(per_side)));
     if (M_ < 3) M_ = 1;
     w_ = L / M_;
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);

@@ -100,7 +100,7 @@ TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
     const auto t0 = std::chrono::steady_clock::now();
     const auto s = granmix::core::make_initial_state(m, box, 7);
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    std::printf("initial state phi=%.2f N=600: %.3f s\n", phi, secs);
+    std::printf("initial state phi=%.2f N=%lld: %.3f s\n", phi, static_cast<long long>(box.N), secs);
     EXPECT_GE(min_gap_over_sigma_brute(s), -1e-12);
     double p[3] = {0, 0, 0}, ke[2] = {0, 0}, n[2] = {0, 0}, scale = 0;
     for (std::size_t i = 0; i < s.size(); ++i) {
@@ -115,6 +115,18 @@ TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
     EXPECT_NEAR(ke[0] / (3 * n[0]), 1.0, 1e-12);
     EXPECT_NEAR(ke[1] / (3 * n[1]), 1.0, 1e-12);
   }
+}
+
+TEST(InitialState, DiluteBoxDoesNotAskForACellPerSigma) {
+  // phi = 1e-9, N = 200: L = 4700 sigma. The insertion grid used to take cells one diameter wide,
+  // 1e11 of them (std::bad_alloc, "internal error"); it now has at most ~4 per particle.
+  const auto m = Mixture::binary(0.5, 2.0, 1.0, 1e-9, 1, 1, 1);
+  const BoxCount box = granmix::core::box_for_count(m, 200);
+  EXPECT_GT(box.L, 4000.0);
+  const auto s = granmix::core::make_initial_state(m, box, 3);
+  ASSERT_EQ(s.size(), 200u);
+  EXPECT_GE(min_gap_over_sigma_brute(s), 0.0);  // at this dilution no pair comes near contact
+  for (std::size_t i = 0; i < s.size(); ++i) EXPECT_TRUE(s.x[i] >= 0 && s.x[i] < s.L);
 }
 
 TEST(InitialState, ReplicatesDifferOnlyInSeed) {
