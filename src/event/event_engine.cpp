@@ -984,7 +984,16 @@ class EventEngine::Impl {
     else if (c < 0) { c = M_ - 1; --p_[i].img[dim]; }
     lc_[3 * i + dim] = static_cast<std::int16_t>(c);
     list_insert(i);
-    if (p_[i].img[dim] > 100 || p_[i].img[dim] < -100) need_wrap_ = true;
+    // 100 box lengths out: wrap this particle back (x - k L with img - k leaves every pair's
+    // separation, x_i - x_j - (img_i - img_j + wrap) L, as it was). Here, not at the next
+    // collision: in a dilute box a particle crosses hundreds of boxes between two collisions of
+    // the whole system, and its 8-bit image count must not overflow (at phi = 1e-7, N = 20 it
+    // did, and the run "stalled" on crossings at a wrong wall).
+    if (p_[i].img[dim] > 100 || p_[i].img[dim] < -100) {
+      double& x = dim == 0 ? p_[i].x : (dim == 1 ? p_[i].y : p_[i].z);
+      x -= static_cast<double>(p_[i].img[dim]) * L_;
+      p_[i].img[dim] = 0;
+    }
     // new neighbours: the face layer at distance r for each distinct pair range r of i's species
     double best = pred_[i].time;
     std::int32_t bp = pred_[i].partner;
@@ -1033,10 +1042,6 @@ class EventEngine::Impl {
     queue_.update(j, kj);
     update_temperature();
     if (rescale_ && KE_ < kRescaleBelow * KE_target_) rescale_velocities();
-    else if (need_wrap_) {  // some particle drifted 100 box lengths: wrap everybody (fast path only)
-      synchronise();
-      requeue_all();
-    }
   }
 
   void update_temperature() {
@@ -1150,7 +1155,6 @@ class EventEngine::Impl {
         p_[i].img[2] = static_cast<std::int8_t>(p_[i].img[2] - static_cast<int>(kz));
       }
     }
-    need_wrap_ = false;
   }
 
   /// Rescale the peculiar velocities about the centre-of-mass velocity V: v -> V + f (v - V).
@@ -1169,7 +1173,6 @@ class EventEngine::Impl {
     const double ke = peculiar_kinetic_energy(V);
     if (!(ke > 0.0)) throw core::RunError("event engine: kinetic energy is zero, cannot rescale");
     const double f = std::sqrt(KE_target_ / ke);
-    need_wrap_ = false;
     for (std::int32_t i = 0; i < N_; ++i) {
       p_[i].vx = V[0] + f * (p_[i].vx - V[0]);
       p_[i].vy = V[1] + f * (p_[i].vy - V[1]);
@@ -1374,7 +1377,6 @@ class EventEngine::Impl {
   BigVector<std::int16_t> lc_;
   BigVector<std::int32_t> id_;  // caller's id of each (spatially sorted) particle
   std::uint64_t resort_every_ = 0, next_resort_ = std::numeric_limits<std::uint64_t>::max();
-  bool need_wrap_ = false;
   // particles
   BigVector<Particle> p_;  // one 64-byte cache line per particle
   BigVector<Prediction> pred_;  // each particle's predicted collision: 16 bytes, one load

@@ -46,6 +46,30 @@ void elastic_rate(const Mixture& m, const char* name) {
 }
 }  // namespace
 
+TEST(EventPhysics, DiluteElasticGasKeepsBoltzmannCollisionRate) {
+  // phi = 1e-6, N = 20 (L = 219 sigma): between two collisions of the whole gas each particle
+  // flies ~54 box lengths, so particles cross hundreds of periodic images with no collision in
+  // between. The engine must wrap them as they go (its 8-bit image count overflowed before, and
+  // the run "stalled" on crossings at a wrong wall). 4 replicates x 50 cpp = 2000 collisions:
+  // relative statistical error ~1/sqrt(2000) = 2.2 % (the printed replicate error, measured 1.5 %,
+  // confirms it); tolerance 7 %, ~3 standard errors. Systematic: at phi = 1e-6 chi = 1 + O(phi),
+  // so Enskog's rate is Boltzmann's to 1e-5.
+  const Mixture m = Mixture::binary(0.5, 2.0, 1.0, 1e-6, 1, 1, 1);
+  const BoxCount box = granmix::core::box_for_count(m, 20);
+  Scene sc;
+  sc.mixture = m;
+  sc.run.cpp = 50;
+  sc.run.skip_cpp = 0;
+  sc.run.rescale = false;
+  sc.analysis.vortex = false;
+  const auto r = granmix::engine::run_replicates(sc, box, 4, 2);
+  const auto& f = r.summary.collision_rate_over_enskog;
+  std::printf("[dilute phi=1e-6 N=20] collision rate / Enskog = %.4f +- %.4f, %.0f events per collision\n", f.mean,
+              f.stderr_, r.summary.events_per_collision.mean);
+  EXPECT_NEAR(f.mean, 1.0, 0.07);
+  EXPECT_EQ(r.summary.collisions.mean, 500.0);  // every replicate ran its 50 cpp (none stopped)
+}
+
 TEST(EventPhysics, ElasticCollisionRateMonodisperse) { elastic_rate(Mixture::monodisperse(0.2, 1.0), "mono"); }
 TEST(EventPhysics, ElasticCollisionRateBinary) {
   elastic_rate(Mixture::binary(0.5, 2.0, 2.0, 0.2, 1, 1, 1), "binary x1=0.5 m1/m2=2 s1/s2=2");

@@ -9,7 +9,8 @@
 ///   counter, periodic image) is one 64-byte cache line per particle (array of structs: the
 ///   neighbour loops gather random particles); particles are sorted into cell order at start.
 ///   Positions are unwrapped (no image copies): a per-particle image count maps them to cells;
-///   positions are wrapped whenever all particles are synchronised (rescaling, or drift > 100 L).
+///   positions are wrapped whenever all particles are synchronised (rescaling), and a particle
+///   that has drifted 100 box lengths is wrapped at that cell crossing (pair separations unchanged).
 /// - Cells: one cubic grid of width w, but a per-species-pair search range r_ab = ceil(sigma_ab/w)
 ///   (so w can be smaller than the largest diameter when that pays off, e.g. at size ratio 3-4 with
 ///   few large spheres). w is chosen by a small cost model; at most 2-2.5 cells per particle. The
