@@ -227,6 +227,11 @@ TEST(SoftCollision, TooStiffRunStopsWithTheStepsACollisionTakes) {
   EXPECT_NE(msg.find("a collision takes about"), std::string::npos) << msg;
   EXPECT_NE(msg.find("raise engine.overlap"), std::string::npos) << msg;
   EXPECT_EQ(msg.find("does not collide"), std::string::npos) << msg;
+  // the stopped advance's steps and their wall time are both in the stats (the wall time was
+  // dropped on a stop, and particle_steps_per_second came out as steps x N / ~0)
+  const auto st = e.stats();
+  EXPECT_GE(st.steps, 1000u);
+  EXPECT_GT(st.wall_seconds_stepping, 0.0);
 }
 
 // Every particle with the same velocity: no pair ever approaches. At the default hardness a

@@ -710,7 +710,13 @@ class SoftEngine final : public SoftEngineBase {
   /// Step until cpp (counted from the last reset) reaches target. Reads the state every chunk;
   /// the chunk shrinks near the target (estimated from the measured contact rate).
   void advance_counting(double target, bool /*cooling*/) {
-    const auto t0 = std::chrono::steady_clock::now();
+    // the stepping wall time counts on every exit, a stop (no contact, a failed check, an
+    // interrupt) included: particle_steps_per_second of a stopped run divided by ~0 before
+    struct WallClock {
+      double& total;
+      std::chrono::steady_clock::time_point t0 = std::chrono::steady_clock::now();
+      ~WallClock() { total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); }
+    } clock{wall_};
     double cpp = cpp_now();
     std::uint64_t since = 0;
     double rate = 0;  // cpp per step
@@ -730,7 +736,6 @@ class SoftEngine final : public SoftEngineBase {
       if (since > stall_steps_ && cpp == start_cpp) no_contact(since);
       if (cpp < target && core::interrupted()) core::throw_interrupted(cpp, equilibrating_);
     }
-    wall_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
 
   /// Contacts per step of a dilute gas (chi_ij = 1) of this composition at the temperature of
