@@ -517,6 +517,14 @@ class EventEngine::Impl {
     return pair_time_of(p_[i], p_[j], static_cast<double>(kx) * L_, static_cast<double>(ky) * L_,
                         static_cast<double>(kz) * L_, sig_[p_[i].sp * s_ + p_[j].sp]);
   }
+  /// Reference mode: the earliest pair_time() of i and j over the 27 images k +- 1.
+  double images_time(std::int32_t i, std::int32_t j, int kx0, int ky0, int kz0) const {
+    double t = kNever;
+    for (int kz = kz0 - 1; kz <= kz0 + 1; ++kz)
+      for (int ky = ky0 - 1; ky <= ky0 + 1; ++ky)
+        for (int kx = kx0 - 1; kx <= kx0 + 1; ++kx) t = std::min(t, pair_time(i, j, kx, ky, kz));
+    return t;
+  }
   /// The arithmetic of pair_time() (shared by the reference mode and the fast candidate loop, so
   /// both give bitwise the same time); kxL = kx L etc.
   static double pair_time_of(const Particle& a, const Particle& b, double kxL, double kyL, double kzL, double sigma) {
@@ -780,19 +788,47 @@ class EventEngine::Impl {
     double best = kNever;
     std::int32_t bp = -1;
     if (reference_) {
+      // The images k0 +- 1 of the nearest one at a time t_s hold every collision of the pair
+      // while its relative displacement since t_s stays within L / 2 per axis (it is then within
+      // L of the image k0, and sigma_ij < L / 2: the engine requires L > 2 sigma_max). So each
+      // pair is searched around its nearest image at t_ref (as the fast path's arithmetic is,
+      // from t_ref) and, where t_ref is behind the clock, also at t_s = now; a pair with no
+      // collision by its horizon t_s + L / (2 |v_ij|) may still collide later through an image
+      // further out (dilute or tiny boxes: relative flights of many L), so i is predicted afresh
+      // at the earliest such horizon (an event with no partner). In dense boxes a particle
+      // collides long before any horizon and the search is the plain 27 images.
+      double horizon = kNever;
       for (std::int32_t j = 0; j < N_; ++j) {
         if (j == i) continue;
         const double tr = std::max(p_[i].t, p_[j].t);
         const double di = tr - p_[i].t, dj = tr - p_[j].t;
-        const int k0x = static_cast<int>(std::nearbyint(((p_[i].x + p_[i].vx * di) - (p_[j].x + p_[j].vx * dj)) / L_));
-        const int k0y = static_cast<int>(std::nearbyint(((p_[i].y + p_[i].vy * di) - (p_[j].y + p_[j].vy * dj)) / L_));
-        const int k0z = static_cast<int>(std::nearbyint(((p_[i].z + p_[i].vz * di) - (p_[j].z + p_[j].vz * dj)) / L_));
-        for (int kz = k0z - 1; kz <= k0z + 1; ++kz)
-          for (int ky = k0y - 1; ky <= k0y + 1; ++ky)
-            for (int kx = k0x - 1; kx <= k0x + 1; ++kx) {
-              const double t = pair_time(i, j, kx, ky, kz);
-              if (t < best) { best = t; bp = j; }
-            }
+        const double rx = (p_[i].x + p_[i].vx * di) - (p_[j].x + p_[j].vx * dj);
+        const double ry = (p_[i].y + p_[i].vy * di) - (p_[j].y + p_[j].vy * dj);
+        const double rz = (p_[i].z + p_[i].vz * di) - (p_[j].z + p_[j].vz * dj);
+        const double wx = p_[i].vx - p_[j].vx, wy = p_[i].vy - p_[j].vy, wz = p_[i].vz - p_[j].vz;
+        const int k0x = static_cast<int>(std::nearbyint(rx / L_));
+        const int k0y = static_cast<int>(std::nearbyint(ry / L_));
+        const int k0z = static_cast<int>(std::nearbyint(rz / L_));
+        double tj = images_time(i, j, k0x, k0y, k0z);
+        const double ts = std::max(tr, now_);
+        if (ts > tr) {
+          const double ds = ts - tr;
+          const int k1x = static_cast<int>(std::nearbyint((rx + wx * ds) / L_));
+          const int k1y = static_cast<int>(std::nearbyint((ry + wy * ds) / L_));
+          const int k1z = static_cast<int>(std::nearbyint((rz + wz * ds) / L_));
+          if (k1x != k0x || k1y != k0y || k1z != k0z) tj = std::min(tj, images_time(i, j, k1x, k1y, k1z));
+        }
+        const double w = std::sqrt(wx * wx + wy * wy + wz * wz);
+        const double hj = w > 0.0 ? ts + 0.5 * L_ / w : kNever;
+        if (tj <= hj) {
+          if (tj < best) { best = tj; bp = j; }
+        } else {
+          horizon = std::min(horizon, hj);
+        }
+      }
+      if (horizon < best) {  // predict again there (step(): partner -1 at a finite time)
+        pred_[i] = Prediction{horizon, -1, 0u};
+        return;
       }
     } else {
       gather_full(i);
@@ -921,8 +957,21 @@ class EventEngine::Impl {
       } else {
         execute_collision(i, j);
       }
-    } else if (reference_) {  // nothing left for i (cannot happen with >= 2 moving particles)
-      queue_.update(i, kNever);
+    } else if (reference_) {
+      // i's horizon (predict_collision()): predict afresh (each new horizon lies ahead of now).
+      // A particle 100 box lengths out is first moved to now and wrapped into the box (no cells
+      // here: its position alone maps it to images), as the fast path wraps at crossings.
+      // kNever: nothing left for i (no pair in relative motion).
+      if (pi.time < kNever) {
+        if (std::max({std::abs(p_[i].x), std::abs(p_[i].y), std::abs(p_[i].z)}) > 100.0 * L_) {
+          advance_particle(i);
+          p_[i].x -= L_ * std::floor(p_[i].x / L_);
+          p_[i].y -= L_ * std::floor(p_[i].y / L_);
+          p_[i].z -= L_ * std::floor(p_[i].z / L_);
+        }
+        predict_collision(i);
+      }
+      queue_.update(i, event_key(i));
     } else {
       cell_crossing(i);
     }

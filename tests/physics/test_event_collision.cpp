@@ -3,8 +3,10 @@
 // Tolerances: hand values are exact rationals; 1e-14 absolute allows a few ulps of O(1) numbers.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <string>
 
 #include "granmix/core/error.hpp"
 #include "granmix/engine/event.hpp"
@@ -173,4 +175,102 @@ TEST(EventEngineTwoBody, RejectsOverlappingStart) {
   auto s = two_body(5.0, 5.0, 1.0, 5.5, 0.0, 20.0);
   s.species = {0, 0};
   EXPECT_THROW(granmix::engine::EventEngine(mix, {}, {}, s), granmix::core::InputError);
+}
+
+TEST(EventEngineTwoBody, FirstCollisionAfterManyBoxLengths) {
+  // Two spheres (sigma = 1) in a box of L = 10 fly apart at relative speed 1 in a random
+  // direction: on the torus they meet, on average, after a relative path of L^3 / (pi sigma^2) =
+  // 318 = 32 box lengths, through an image far from the one they started near. Truth: a search
+  // over every image k in [-K, K]^3 (K = 40) in long double (64-bit mantissa), exact for every
+  // collision before t_cover, the time the relative displacement along some axis could first reach
+  // an image outside that range; a later first collision only bounds the engine's from below.
+  // Tolerance: the engine predicts in double, possibly from the start (distance R = |v| t), and
+  // disc = b^2 - a c cancels from ~R^2 down to sigma^2 - b_imp^2 (b_imp: impact parameter), so
+  // its time carries an error up to ~eps R^2 / sqrt(sigma^2 - b_imp^2); allowed: 4 x that +
+  // 1e-13 t (measured: at most 0.30 of the allowance, 8.2e-10 at t = 614 with b_imp^2 = 0.996,
+  // both modes). A wrong image or a missed collision is off by O(1). 40 random trials, both modes; the all-pairs
+  // reference once searched the images next to the start only and stalled here.
+  const auto mix = granmix::core::Mixture::monodisperse(0.1, 1.0);
+  const double L = 10.0, sigma = 1.0, eps = 0x1.0p-53;
+  const int K = 40;
+  std::uint64_t state = 2024;
+  auto u = [&]() {  // uniform in [0, 1) (64-bit LCG, deterministic)
+    state = state * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(state >> 11) * 0x1.0p-53;
+  };
+  int exact = 0;
+  for (int trial = 0; trial < 40; ++trial) {
+    granmix::core::Snapshot s;
+    s.L = L;
+    double r0[3], v[3];
+    for (;;) {  // two positions more than 1.05 sigma apart in the nearest image
+      s.x = {L * u(), L * u()};
+      s.y = {L * u(), L * u()};
+      s.z = {L * u(), L * u()};
+      r0[0] = s.x[0] - s.x[1];
+      r0[1] = s.y[0] - s.y[1];
+      r0[2] = s.z[0] - s.z[1];
+      double d2 = 0;
+      for (double c : r0) d2 += std::pow(c - L * std::nearbyint(c / L), 2);
+      if (d2 > 1.05 * 1.05) break;
+    }
+    double n2 = 0;
+    for (double& c : v) {
+      c = 2.0 * u() - 1.0;
+      n2 += c * c;
+    }
+    for (double& c : v) c /= std::sqrt(n2);  // relative velocity, |v| ~ 1: +v/2 and -v/2 (exact halves)
+    s.vx = {0.5 * v[0], -0.5 * v[0]};
+    s.vy = {0.5 * v[1], -0.5 * v[1]};
+    s.vz = {0.5 * v[2], -0.5 * v[2]};
+    s.species = {0, 0};
+    long double tb = kNever, impact2 = 0;
+    const long double a = static_cast<long double>(v[0]) * v[0] + static_cast<long double>(v[1]) * v[1] +
+                          static_cast<long double>(v[2]) * v[2];
+    for (int kz = -K; kz <= K; ++kz)
+      for (int ky = -K; ky <= K; ++ky)
+        for (int kx = -K; kx <= K; ++kx) {
+          const long double rx = static_cast<long double>(r0[0]) - kx * L, ry = static_cast<long double>(r0[1]) - ky * L,
+                            rz = static_cast<long double>(r0[2]) - kz * L;
+          const long double b = rx * v[0] + ry * v[1] + rz * v[2];
+          if (b >= 0) continue;
+          const long double c = rx * rx + ry * ry + rz * rz - sigma * sigma;
+          const long double disc = b * b - a * c;
+          if (disc <= 0) continue;
+          const long double t = c / (-b + std::sqrt(disc));
+          if (t < tb) {
+            tb = t;
+            impact2 = (rx * rx + ry * ry + rz * rz) - b * b / a;
+          }
+        }
+    double t_cover = kNever;
+    for (int d = 0; d < 3; ++d)
+      if (v[d] != 0.0) t_cover = std::min(t_cover, (K * L - sigma - std::abs(r0[d])) / std::abs(v[d]));
+    const double t_true = static_cast<double>(tb);
+    const double R2 = t_true * t_true * static_cast<double>(a);
+    const double tol = 4.0 * eps * R2 / std::sqrt(static_cast<double>(sigma * sigma - impact2)) + 1e-13 * t_true;
+    for (bool ref : {true, false}) {
+      SCOPED_TRACE(std::string(ref ? "reference" : "cells") + ", trial " + std::to_string(trial));
+      granmix::core::EngineSettings es;
+      es.reference = ref;
+      granmix::core::RunSettings rs;
+      rs.rescale = false;
+      granmix::engine::EventEngine e(mix, es, rs, s);
+      if (!ref) {
+        ASSERT_GT(e.cells_per_side(), 0);
+      }
+      e.record_collisions(true);
+      e.advance_collisions(1);
+      ASSERT_EQ(e.collision_log().size(), 1u);
+      const double te = e.collision_log()[0].time;
+      if (t_true <= t_cover) {
+        EXPECT_NEAR(te, t_true, tol);
+      } else {
+        EXPECT_GT(te, t_cover);
+      }
+    }
+    if (t_true <= t_cover) ++exact;
+  }
+  std::printf("two bodies, L = 10 sigma: %d of 40 first collisions checked exactly (the rest bounded)\n", exact);
+  EXPECT_GE(exact, 30);  // the check must mostly be the exact one, not the bound
 }

@@ -29,6 +29,9 @@
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
 ///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and
 ///   the all-pairs reference mode produce the same collision sequence.
+/// - Reference mode: every pair, the 27 images around its nearest one at t_ref (and at now), with
+///   a horizon: a particle none of whose pairs collides before its relative flight reaches L / 2
+///   is predicted afresh then (dilute or tiny boxes, where pairs meet after many box lengths).
 /// - Homogeneous cooling with rescaling: when the kinetic energy falls below 1/16 of its target,
 ///   all particles are synchronised, the peculiar velocities rescaled (about the centre-of-mass
 ///   velocity) and every particle's collision predicted afresh (N predictions per rescale, so
