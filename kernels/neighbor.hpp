@@ -9,6 +9,7 @@
 /// order in which threads bin particles: Serial, OpenMP and CUDA give identical lists.
 #include <Kokkos_Core.hpp>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <string>
 #include <utility>
@@ -142,9 +143,9 @@ void bin_particles(const ExecSpace& exec, const PosView& x, const PosView& y, co
     set_size_classes(b, own);
   }
   const int n_classes = b.classes;
-  int nc = static_cast<int>(L / cut_min);
   const int nc_cap = static_cast<int>(std::cbrt(kMaxBinsPerParticle * static_cast<double>(N) / n_classes));
-  if (nc > nc_cap) nc = nc_cap;
+  // (the min in double: L / cut_min of a dilute box can exceed an int)
+  int nc = static_cast<int>(std::min(L / cut_min, static_cast<double>(nc_cap)));
   if (nc < 1) nc = 1;
   if (nc > 1024) nc = 1024;
   const int nbins = n_classes * nc * nc * nc;

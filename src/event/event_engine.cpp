@@ -72,6 +72,19 @@ constexpr std::uint64_t kInterruptCheckCollisions = std::uint64_t{1} << 20;
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
 /// then shrink by at most 4x between rescales: no precision is lost, times only stretch).
 constexpr double kRescaleBelow = 1.0 / 16.0;
+/// Relative flight (in sigma_ij) beyond which a predicted collision is predicted again nearer
+/// (set_collision()), and the partner marking such an event.
+constexpr double kFarRange = 32.0;
+constexpr std::int32_t kRepredict = -2;
+/// The clock is rebased to 0 (clock_base_ takes the offset) once the lightest species' rms
+/// speed would have carried a particle this many sigma_min since the last rebase: an absolute
+/// time t resolves a contact only to ~eps t g, so without rebasing a dilute gas (phi = 1e-9:
+/// mean free time 1e8 sigma/v) met its pairs up to 1e-7 sigma off contact. 1e5: eps t g <~ 5e-11
+/// sigma. Dense runs (1e6 mean free times between rebases) never reach it.
+constexpr double kRebaseFlight = 1e5;
+/// The most events per collision (estimated at start-up) the engine accepts: at ~1e6 events/s,
+/// a minute and a half per collision (phi ~ 1e-13 at any N; phi = 1e-10 takes ~1e6).
+constexpr double kMaxEventsPerCollision = 1e8;
 using physics::kNever;
 
 /// Kinematic state of one particle: position at its local time t, velocity, species and its
@@ -235,11 +248,15 @@ class EventEngine::Impl {
     if (!(L_ > 0.0)) throw core::InputError("event engine: box side must be > 0, got " + num(L_));
     mass_ = mixture.mass;
     sig_.resize(static_cast<std::size_t>(s_ * s_));
+    far2_.resize(static_cast<std::size_t>(s_ * s_));
     alpha_ = mixture.alpha;
     double sigma_max = 0.0;
     for (int a = 0; a < s_; ++a) {
       sigma_max = std::max(sigma_max, mixture.diameter[a]);
-      for (int b = 0; b < s_; ++b) sig_[a * s_ + b] = mixture.sigma_ij(a, b);
+      for (int b = 0; b < s_; ++b) {
+        sig_[a * s_ + b] = mixture.sigma_ij(a, b);
+        far2_[a * s_ + b] = std::pow(kFarRange * mixture.sigma_ij(a, b), 2);
+      }
     }
     if (!(L_ > 2.0 * sigma_max))
       throw core::InputError("event engine: box side L = " + num(L_) + " must exceed 2 sigma_max = " +
@@ -299,8 +316,38 @@ class EventEngine::Impl {
     KE_ = peculiar_kinetic_energy(nullptr);
     KE_target_ = KE_;
     update_temperature();
+    {
+      double sigma_min = kNever, m_min = kNever;
+      for (int a = 0; a < s_; ++a) {
+        sigma_min = std::min(sigma_min, mixture.diameter[a]);
+        m_min = std::min(m_min, mixture.mass[a]);
+      }
+      rebase_length_ = kRebaseFlight * sigma_min;
+      far_time_.assign(static_cast<std::size_t>(s_ * s_), 0.0);
+      m_min_ = m_min;
+    }
+    set_rebase_time();
     pair_coll_.assign(static_cast<std::size_t>(s_ * s_), 0);
     stall_window_ = 100 * static_cast<std::uint64_t>(N_) + 1000000;
+
+    // A gas so dilute that a particle would cross more than kMaxEventsPerCollision cells (or
+    // pass as many reference-mode horizons) per collision cannot be run: refuse it here rather
+    // than stall after 10^6 events (phi = 1e-30 at N = 20: ~1e19 per collision). Estimate: the
+    // mean free path lambda = mean speed / Enskog rate, crossed at 1.5 / w crossings per unit
+    // length (isotropic: <|v_x| + |v_y| + |v_z|> / |v|), horizons every ~L / 2.
+    if (sqrtT_ > 0.0) {
+      double vbar = 0.0;
+      for (int a = 0; a < s_; ++a)
+        vbar += realised.fraction[a] * std::sqrt(8.0 / (kPi * mixture.mass[a])) * sqrtT_;
+      const double lambda = vbar / (rate1_ * sqrtT_);
+      const double per_collision = lambda * (reference_ ? 2.0 / L_ : 1.5 / w_);
+      if (per_collision > kMaxEventsPerCollision)
+        throw core::InputError("mixture.phi = " + num(phi) + " is too dilute for the event engine in this box: about " +
+                               num(per_collision) + " events (" + (reference_ ? "horizons" : "cell crossings") +
+                               ") per collision (mean free path " + num(lambda) + ", " +
+                               (reference_ ? "box " + num(L_) : "cells " + num(w_)) + " wide; at most " +
+                               num(kMaxEventsPerCollision) + " are run, minutes per collision); raise mixture.phi");
+    }
 
     // overlap check of the initial state, then the first predictions
     const double g = min_gap_over_sigma();
@@ -331,7 +378,8 @@ class EventEngine::Impl {
       // rounds). Wider cells than sigma_max / k are still correct.
       const double max_cells = std::max(2.0 * N_, std::min(2.5 * N_, 131072.0));
       const int Mmem = static_cast<int>(std::floor(std::cbrt(std::max(27.0, max_cells)) + 1e-9));
-      const int M = std::min(static_cast<int>(std::floor(L_ / (smax / k * (1.0 + 1e-9)))), Mmem);
+      // (the min in double: L / sigma of a dilute box exceeds an int)
+      const int M = static_cast<int>(std::min(std::floor(L_ / (smax / k * (1.0 + 1e-9))), static_cast<double>(Mmem)));
       if (M < 3 || M > 32000) continue;
       const double w = L_ / M;
       std::vector<int> r(static_cast<std::size_t>(s_ * s_));
@@ -485,7 +533,7 @@ class EventEngine::Impl {
   /// Permute the particles into the cell order of a grid of width >= sigma_max (the same in both
   /// modes, so the arithmetic stays identical); id_ keeps the caller's ids for output.
   void spatial_sort(double sigma_max) {
-    const int G = std::max(1, static_cast<int>(std::floor(L_ / sigma_max)));
+    const int G = static_cast<int>(std::max(1.0, std::min(std::floor(L_ / sigma_max), 1e6)));  // (keys: G^3 < 2^63)
     const double gw = L_ / G;
     std::vector<std::int64_t> key(static_cast<std::size_t>(N_));
     auto c = [&](double v) { return std::min(std::max(static_cast<int>(v / gw), 0), G - 1); };
@@ -875,8 +923,35 @@ class EventEngine::Impl {
     set_collision(j, bj, pj);
   }
 
+  /// set_collision()'s far check (kept out of line: it passes its cheap filter rarely).
+  __attribute__((noinline, cold)) bool predicted_from_far(std::int32_t i, double t, std::int32_t j) {
+    // A collision predicted from far (the pair more than kFarRange sigma_ij of relative flight
+    // from contact at t_ref) carries the quadratic's round-off eps R^2 (R: that distance), which
+    // in a dilute gas reaches 1e-2 sigma (phi = 1e-8: predictions from the last collisions,
+    // a mean free path of 1e7 sigma back). It becomes an event that advances i and predicts
+    // again when the pair is about half that range from contact (then R <= ~17 sigma_ij:
+    // eps R^2 ~ 3e-14 sigma^2). Dense gases (free paths ~ sigma) never reach the range.
+    // set_collision() calls this only for predictions at least far_time_ ahead
+    // (set_rebase_time()), the time in which a pair at twice its rms relative speed flies
+    // kFarRange sigma_ab: a pair faster than that and nearer in time is let through at up to
+    // (g / 2 g_rms) x the range (6 g_rms, a 1e-7 tail: 96 sigma_ab, eps R^2 ~ 1e-12 sigma^2).
+    // Of the predictions of a dense gas a few per cent come here, of a dilute one most.
+    const double gx = p_[i].vx - p_[j].vx, gy = p_[i].vy - p_[j].vy, gz = p_[i].vz - p_[j].vz;
+    const double g2 = gx * gx + gy * gy + gz * gz;
+    const double ahead = t - std::max(p_[i].t, p_[j].t);
+    const double f2 = far2_[p_[i].sp * s_ + p_[j].sp];
+    if (g2 * ahead * ahead > f2) {
+      pred_[i] = Prediction{std::max(t - 0.5 * std::sqrt(f2 / g2), now_), kRepredict, 0u};
+      return true;
+    }
+    return false;
+  }
+
   void set_collision(std::int32_t i, double t, std::int32_t j) {
     if (j >= 0 && t < now_) t = now_;  // never in the past (round-off)
+    if (__builtin_expect(j >= 0 && t - std::max(p_[i].t, p_[j].t) > far_time_[p_[i].sp * s_ + p_[j].sp] && t < kNever, 0) &&
+        predicted_from_far(i, t, j))
+      return;
     pred_[i] = Prediction{j >= 0 ? t : kNever, j, j >= 0 ? p_[j].counter : 0u};
   }
 
@@ -957,6 +1032,12 @@ class EventEngine::Impl {
       } else {
         execute_collision(i, j);
       }
+    } else if (pi.partner == kRepredict && pi.time <= now_) {
+      // a collision predicted from far (set_collision()): i moves to now, so every pair of i has
+      // t_ref = now, and its collisions are predicted again from there
+      advance_particle(i);
+      predict_collision(i);
+      queue_.update(i, event_key(i));
     } else if (reference_) {
       // i's horizon (predict_collision()): predict afresh (each new horizon lies ahead of now).
       // A particle 100 box lengths out is first moved to now and wrapped into the box (no cells
@@ -975,6 +1056,8 @@ class EventEngine::Impl {
     } else {
       cell_crossing(i);
     }
+    // after any event: in a dilute gas thousands of crossings pass between two collisions
+    if (__builtin_expect(now_ > rebase_at_, 0) && now_ < kNever) rebase_clock();  // (kNever: none left)
     // the next event's particle: start its (random, usually missing) loads now
     const std::int32_t k = queue_.top();
     prefetch_event_lines(k);
@@ -1082,7 +1165,7 @@ class EventEngine::Impl {
     ++p_[j].counter;
     ++ncoll_;
     ++pair_coll_[std::min(a, b) * s_ + std::max(a, b)];
-    if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), now_});
+    if (log_on_) log_.push_back(CollisionRecord{std::min(id_[i], id_[j]), std::max(id_[i], id_[j]), clock_base_ + now_});
     double ki;
     predict_pair(i, j, ki);
     const double kj = event_key(j);
@@ -1091,6 +1174,48 @@ class EventEngine::Impl {
     queue_.update(j, kj);
     update_temperature();
     if (rescale_ && KE_ < kRescaleBelow * KE_target_) rescale_velocities();
+  }
+
+  /// The next clock rebase, and far_time_ (set_collision()). Between two calls the temperature
+  /// only falls (a rescale or rebase calls it again), so both stay on the safe side.
+  void set_rebase_time() {
+    const double v = std::sqrt(3.0 / m_min_) * sqrtT_;  // rms speed of the lightest species
+    rebase_at_ = v > 0.0 ? now_ + rebase_length_ / v : kNever;
+    const double T = sqrtT_ * sqrtT_;
+    for (int a = 0; a < s_; ++a)
+      for (int b = 0; b < s_; ++b) {
+        const double g_rms = std::sqrt(3.0 * T * (1.0 / mass_[a] + 1.0 / mass_[b]));
+        far_time_[a * s_ + b] = g_rms > 0.0 ? std::sqrt(far2_[a * s_ + b]) / (2.0 * g_rms) : 0.0;
+      }
+  }
+
+  /// Every particle moved to now, all clocks shifted by -now (clock_base_ keeps the offset) and
+  /// every collision predicted afresh (kRebaseFlight; N predictions, as at a rescale).
+  __attribute__((noinline, cold)) void rebase_clock() {
+    tau_ += 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
+    t_tau_ = now_;
+    t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
+    t_at_scale_ = now_;
+    synchronise();
+    shift_clock();
+    for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
+    requeue_all();
+    set_rebase_time();
+  }
+
+  /// With every particle synchronised (clock = now) and the time integrals flushed to now:
+  /// restart the clock at 0, clock_base_ keeping the offset.
+  void shift_clock() {
+    const double T0 = now_;
+    clock_base_ += T0;
+    now_ = 0.0;
+    t_tau_ = 0.0;
+    t_at_scale_ = 0.0;
+    stall_time_ -= T0;
+    for (std::int32_t i = 0; i < N_; ++i) {
+      p_[i].t = 0.0;
+      if (std::isfinite(last_coll_[i])) last_coll_[i] -= T0;
+    }
   }
 
   void update_temperature() {
@@ -1218,6 +1343,7 @@ class EventEngine::Impl {
     t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
     t_at_scale_ = now_;
     synchronise();
+    shift_clock();  // the clock restarts at every synchronisation (rebase_clock())
     double V[3];
     const double ke = peculiar_kinetic_energy(V);
     if (!(ke > 0.0)) throw core::RunError("event engine: kinetic energy is zero, cannot rescale");
@@ -1234,12 +1360,13 @@ class EventEngine::Impl {
     // round-off, and the fast path re-predicts some pairs (at cell crossings) but not others, so
     // mapping made the two modes part after a few thousand collisions. Fresh predictions keep
     // the fast path and the reference bitwise together; cost: N predictions per rescale.
+    update_temperature();
+    set_rebase_time();  // before the predictions: far_time_ at the rescaled temperature
     for (std::int32_t i = 0; i < N_; ++i) {
       if (std::isfinite(last_coll_[i])) last_coll_[i] = now_ - (now_ - last_coll_[i]) / f;
       predict_collision(i);
     }
     requeue_all();
-    update_temperature();
   }
 
   void check_stall() {
@@ -1295,6 +1422,7 @@ class EventEngine::Impl {
     queue_.rebuild();  // relink after peculiar_kinetic_energy()'s use of the links
     KE_target_ = KE_;
     update_temperature();
+    set_rebase_time();
   }
 
   // ---- observation -------------------------------------------------------------------------
@@ -1372,7 +1500,7 @@ class EventEngine::Impl {
   core::Snapshot snapshot() const {
     core::Snapshot sn;
     sn.L = L_;
-    sn.time = now_;
+    sn.time = clock_base_ + now_;
     sn.cpp = 2.0 * static_cast<double>(ncoll_) / N_;
     sn.tau = tau_ + 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     sn.x.resize(N_); sn.y.resize(N_); sn.z.resize(N_);
@@ -1408,6 +1536,7 @@ class EventEngine::Impl {
   std::int32_t N_ = 0;
   double L_ = 0;
   std::vector<double> mass_, sig_, alpha_;
+  std::vector<double> far2_;  // (kFarRange sigma_ab)^2 per species pair
   std::vector<std::int64_t> Ni_;
   bool reference_ = false, rescale_ = true, force_elastic_ = false;
   bool avx512_ = false;  // best_of_candidates() eight pairs at a time (engine.simd)
@@ -1439,6 +1568,8 @@ class EventEngine::Impl {
   // clocks and energy
   double now_ = 0, KE_ = 0, KE_target_ = 0, sqrtT_ = 0;  // KE_: peculiar (centre-of-mass frame)
   double ln_scale_ = 0, t_unscaled_acc_ = 0, t_at_scale_ = 0, tau_ = 0, t_tau_ = 0;
+  double clock_base_ = 0, rebase_at_ = 0, rebase_length_ = 0, m_min_ = 1;  // rebase_clock()
+  std::vector<double> far_time_;  // per species pair: set_collision()'s filter (set_rebase_time())
   // counters
   std::uint64_t ncoll_ = 0, events_ = 0, tc_elastic_ = 0;
   std::vector<std::uint64_t> pair_coll_;
@@ -1500,7 +1631,7 @@ void EventEngine::momentum(double p[3]) const {
 }
 std::uint64_t EventEngine::collisions() const { return impl_->ncoll_; }
 std::uint64_t EventEngine::events() const { return impl_->events_; }
-double EventEngine::time() const { return impl_->now_; }
+double EventEngine::time() const { return impl_->clock_base_ + impl_->now_; }
 int EventEngine::cells_per_side() const { return impl_->reference_ ? 0 : impl_->M_; }
 int EventEngine::gather_entries() const { return impl_->reference_ ? 0 : (impl_->two_entries_ ? 2 : 3); }
 std::size_t EventEngine::memory_bytes() const { return impl_->memory_bytes(); }

@@ -299,6 +299,23 @@ TEST(EventEngine, SimdSettingIsChecked) {
   }
 }
 
+TEST(EventEngine, RefusesAGasTooDiluteToRun) {
+  // phi = 1e-30, N = 20: a particle would cross ~1e19 cells per collision. Refused at start-up
+  // (InputError naming mixture.phi) instead of stalling after 10^6 crossings (a minute, and the
+  // message said "inelastic collapse?"). phi = 1e-10 (~1e6 events per collision) still runs.
+  const auto m = Mixture::binary(0.1, 4.0, 1.0, 1e-30, 1, 1, 1);
+  try {
+    EventEngine e(scene_for(m), granmix::core::box_for_count(m, 20), 1);
+    ADD_FAILURE() << "a gas at phi = 1e-30 was accepted";
+  } catch (const granmix::core::InputError& err) {
+    const std::string msg = err.what();
+    EXPECT_NE(msg.find("mixture.phi = 1e-30 is too dilute"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("raise mixture.phi"), std::string::npos) << msg;
+  }
+  const auto ok = Mixture::binary(0.1, 4.0, 1.0, 1e-10, 1, 1, 1);
+  EXPECT_NO_THROW(EventEngine(scene_for(ok), granmix::core::box_for_count(ok, 20), 1));
+}
+
 TEST(EventEngine, StallStopsWithRunError) {
   // Three spheres on a line with alpha = 0.05 < 7 - 4 sqrt(3): 1D inelastic collapse, infinitely
   // many collisions in finite time. With the TC model off the run must stop with RunError.

@@ -3,11 +3,13 @@
 // statistical error is stated where it is used; measured numbers are printed.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <string>
 
+#include "granmix/engine/event.hpp"
 #include "granmix/engine/run.hpp"
 #include "granmix/theory/enskog.hpp"
 
@@ -51,7 +53,7 @@ TEST(EventPhysics, DiluteElasticGasKeepsBoltzmannCollisionRate) {
   // flies ~54 box lengths, so particles cross hundreds of periodic images with no collision in
   // between. The engine must wrap them as they go (its 8-bit image count overflowed before, and
   // the run "stalled" on crossings at a wrong wall). 4 replicates x 50 cpp = 2000 collisions:
-  // relative statistical error ~1/sqrt(2000) = 2.2 % (the printed replicate error, measured 1.5 %,
+  // relative statistical error ~1/sqrt(2000) = 2.2 % (the printed replicate error, measured 1.5-2.3 %,
   // confirms it); tolerance 7 %, ~3 standard errors. Systematic: at phi = 1e-6 chi = 1 + O(phi),
   // so Enskog's rate is Boltzmann's to 1e-5.
   const Mixture m = Mixture::binary(0.5, 2.0, 1.0, 1e-6, 1, 1, 1);
@@ -123,4 +125,37 @@ TEST(EventPhysics, HcsBinary) {
   cooling(Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8),
           granmix::theory::MixtureParams::binary(0.5, 4.0, 1.0, 0.1, 0.8), "binary x1=0.5 m1/m2=4 a=0.8",
           full() ? 48 : 16, full() ? 400 : 200);
+}
+TEST(EventPhysics, DiluteGasMeetsItsPairsAtContact) {
+  // In a dilute gas a pair's collision is first predicted a mean free path away (phi = 1e-9:
+  // ~1e8 sigma) and the clock runs to ~1e8 sigma/v per mean free time: the quadratic's round-off
+  // (eps R^2) and the absolute time's (eps t g) once put colliding pairs 0.1-0.4 sigma off contact
+  // (and 4e-6 sigma at phi = 1e-6), and at phi = 1e-10 the collision rate came out 3x Enskog's.
+  // Now such a collision is predicted again from within 32 sigma_ij and the clock restarts every
+  // 1e5 sigma of flight. Check: at each of the first 60 collisions (elastic binary, N = 20, no
+  // rescaling), the pair's distance in the snapshot at that moment is sigma to 1e-9 sigma (the
+  // engine's overlap bound; measured at most 4.4e-11 at phi = 1e-9, 1.7e-11 at 1e-6).
+  for (double phi : {1e-6, 1e-9}) {
+    SCOPED_TRACE("phi = " + std::to_string(phi));
+    const Mixture m = Mixture::binary(0.1, 4.0, 1.0, phi, 1, 1, 1);
+    const BoxCount box = granmix::core::box_for_count(m, 20);
+    Scene sc;
+    sc.mixture = m;
+    sc.run.rescale = false;
+    granmix::engine::EventEngine e(sc, box, 1);
+    e.record_collisions(true);
+    double worst = 0;
+    for (int k = 0; k < 60; ++k) {
+      e.advance_collisions(1);
+      const auto& c = e.collision_log().back();
+      const auto sn = e.snapshot();
+      const double d[3] = {sn.x[c.i] - sn.x[c.j], sn.y[c.i] - sn.y[c.j], sn.z[c.i] - sn.z[c.j]};
+      double d2 = 0;
+      for (double v : d) d2 += std::pow(v - sn.L * std::nearbyint(v / sn.L), 2);
+      worst = std::max(worst, std::abs(std::sqrt(d2) - 1.0));  // sigma_11 = sigma_12 = sigma_22 = 1
+    }
+    std::printf("[dilute phi=%g N=20] largest |r - sigma| at 60 collisions: %.3g sigma (clock %.3g)\n", phi, worst,
+                e.time());
+    EXPECT_LT(worst, 1e-9);
+  }
 }

@@ -29,6 +29,13 @@
 /// - Collision times are computed from the pair state at t_ref = max(t_i, t_j) only, so the same
 ///   pair always gets bitwise the same time whoever predicts it and whenever: the fast path and
 ///   the all-pairs reference mode produce the same collision sequence.
+/// - Precision in dilute gases: a collision predicted from more than 32 sigma_ij of relative
+///   flight (the quadratic's round-off grows as the square of that distance) is predicted again
+///   from about 16 sigma_ij (an event that moves the particle to now); the clock restarts at 0 at
+///   every synchronisation and after every 1e5 sigma_min of flight at the lightest species' rms
+///   speed (an absolute time t resolves a contact only to ~eps t g). Pairs then meet at contact
+///   to ~5e-11 sigma down to phi = 1e-10; a gas needing more than 1e8 events per collision
+///   (cell crossings: phi below ~1e-13) is refused at start-up.
 /// - Reference mode: every pair, the 27 images around its nearest one at t_ref (and at now), with
 ///   a horizon: a particle none of whose pairs collides before its relative flight reaches L / 2
 ///   is predicted afresh then (dilute or tiny boxes, where pairs meet after many box lengths).
