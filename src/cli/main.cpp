@@ -234,9 +234,9 @@ int main(int argc, char** argv) {
     th->add_option_function<double>(name, [&target](const double& v) { target = v; }, help);
   };
   opt("--x1", ta.x1, "mole fraction of species 1, (0, 1)");
-  opt("--mass-ratio", ta.mass_ratio, "m1/m2 > 0 (default 1)");
-  opt("--size-ratio", ta.size_ratio, "sigma1/sigma2 > 0 (default 1)");
-  opt("--phi", ta.phi, "solid volume fraction, (0, 0.64)");
+  opt("--mass-ratio", ta.mass_ratio, "m1/m2 in [1e-100, 1e100] (default 1)");
+  opt("--size-ratio", ta.size_ratio, "sigma1/sigma2 in [1e-100, 1e100] (default 1)");
+  opt("--phi", ta.phi, "solid volume fraction, [1e-100, 0.64)");
   opt("--alpha", ta.alpha, "common restitution, (0, 1]");
   opt("--alpha11", ta.alpha11, "restitution 1-1, (0, 1]");
   opt("--alpha22", ta.alpha22, "restitution 2-2, (0, 1]");

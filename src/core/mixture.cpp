@@ -28,8 +28,8 @@ std::string fmt(double v) {
 Mixture Mixture::binary(double x1, double mass_ratio, double size_ratio, double phi, double a11,
                         double a22, double a12) {
   if (!(x1 > 0.0 && x1 < 1.0)) fail("mixture.x1", x1, "(0, 1)");
-  if (!(mass_ratio > 0.0) || !std::isfinite(mass_ratio)) fail("mixture.mass_ratio", mass_ratio, "(0, inf)");
-  if (!(size_ratio > 0.0) || !std::isfinite(size_ratio)) fail("mixture.size_ratio", size_ratio, "(0, inf)");
+  if (!(mass_ratio >= 1.0 / kScaleMax && mass_ratio <= kScaleMax)) fail("mixture.mass_ratio", mass_ratio, "[1e-100, 1e100]");
+  if (!(size_ratio >= 1.0 / kScaleMax && size_ratio <= kScaleMax)) fail("mixture.size_ratio", size_ratio, "[1e-100, 1e100]");
   if (!(a11 > 0.0 && a11 <= 1.0)) fail("mixture.alpha11", a11, "(0, 1]");
   if (!(a22 > 0.0 && a22 <= 1.0)) fail("mixture.alpha22", a22, "(0, 1]");
   if (!(a12 > 0.0 && a12 <= 1.0)) fail("mixture.alpha12", a12, "(0, 1]");
@@ -83,9 +83,9 @@ void Mixture::validate() const {
   double sum = 0.0;
   for (std::size_t i = 0; i < s; ++i) {
     const std::string idx = "[" + std::to_string(i) + "]";
-    if (!(mass[i] > 0.0) || !std::isfinite(mass[i])) fail("mixture.masses" + idx, mass[i], "(0, inf)");
-    if (!(diameter[i] > 0.0) || !std::isfinite(diameter[i]))
-      fail("mixture.diameters" + idx, diameter[i], "(0, inf)");
+    if (!(mass[i] >= 1.0 / kScaleMax && mass[i] <= kScaleMax)) fail("mixture.masses" + idx, mass[i], "[1e-100, 1e100]");
+    if (!(diameter[i] >= 1.0 / kScaleMax && diameter[i] <= kScaleMax))
+      fail("mixture.diameters" + idx, diameter[i], "[1e-100, 1e100]");
     if (!(fraction[i] > 0.0 && fraction[i] <= 1.0)) fail("mixture.fractions" + idx, fraction[i], "(0, 1]");
     sum += fraction[i];
   }
@@ -101,8 +101,8 @@ void Mixture::validate() const {
                          std::to_string(j + 1) + " = " + fmt(a) + " but alpha" + std::to_string(j + 1) +
                          std::to_string(i + 1) + " = " + fmt(alpha[j * s + i]) + ")");
     }
-  if (!(phi > 0.0 && phi < kPhiRandomClosePacking))
-    fail("mixture.phi", phi, "(0, 0.64) (0.64 is random close packing)");
+  if (!(phi >= kPhiMin && phi < kPhiRandomClosePacking))
+    fail("mixture.phi", phi, "[1e-100, 0.64) (0.64 is random close packing)");
 }
 
 namespace {

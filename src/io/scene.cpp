@@ -33,16 +33,16 @@ std::string short_num(double v) {
 
 const std::vector<KeyInfo> kKeys = {
     {"mixture", "x1", "float", "binary shorthand: mole fraction of species 1, in (0, 1)"},
-    {"mixture", "mass_ratio", "float", "binary shorthand: m1/m2 (m2 = 1), > 0; default 1"},
-    {"mixture", "size_ratio", "float", "binary shorthand: sigma1/sigma2 (sigma2 = 1), > 0; default 1"},
+    {"mixture", "mass_ratio", "float", "binary shorthand: m1/m2 (m2 = 1), in [1e-100, 1e100]; default 1"},
+    {"mixture", "size_ratio", "float", "binary shorthand: sigma1/sigma2 (sigma2 = 1), in [1e-100, 1e100]; default 1"},
     {"mixture", "alpha", "float or matrix",
      "restitution: one common value in (0, 1], or an s x s symmetric matrix (required unless alpha11/22/12 are all given)"},
     {"mixture", "alpha11", "float", "binary shorthand: restitution of 1-1 collisions, (0, 1]; default mixture.alpha"},
     {"mixture", "alpha22", "float", "binary shorthand: restitution of 2-2 collisions, (0, 1]; default mixture.alpha"},
     {"mixture", "alpha12", "float", "binary shorthand: restitution of 1-2 collisions, (0, 1]; default mixture.alpha"},
-    {"mixture", "phi", "float", "solid volume fraction, in (0, 0.64); required"},
-    {"mixture", "masses", "float array", "general form: species masses, each > 0 (instead of the binary shorthand)"},
-    {"mixture", "diameters", "float array", "general form: species diameters, each > 0"},
+    {"mixture", "phi", "float", "solid volume fraction, in [1e-100, 0.64); required"},
+    {"mixture", "masses", "float array", "general form: species masses, each in [1e-100, 1e100] (instead of the binary shorthand)"},
+    {"mixture", "diameters", "float array", "general form: species diameters, each in [1e-100, 1e100]"},
     {"mixture", "fractions", "float array", "general form: mole fractions, each in (0, 1], summing to 1"},
     {"box", "L_over_sigma12", "float", "cube side L/sigma12 (sigma1 for one species), giving N >= 2"},
     {"box", "N", "integer", "or the total particle number, in [2, 2147483647]"},
@@ -282,8 +282,8 @@ core::Mixture read_mixture(const Reader& r) {
     throw InputError(
         "mixture: give either the binary shorthand (x1, mass_ratio, size_ratio) or the general form "
         "(masses, diameters, fractions), not both");
-  const double phi = r.required_number("mixture", "phi", 0.0, core::kPhiRandomClosePacking, true, true,
-                                       "(0, 0.64) (0.64 is random close packing)");
+  const double phi = r.required_number("mixture", "phi", core::kPhiMin, core::kPhiRandomClosePacking, false, true,
+                                       "[1e-100, 0.64) (0.64 is random close packing)");
   core::Mixture m;
   if (general) {
     m.mass = r.array("mixture", "masses");
@@ -347,9 +347,10 @@ core::Mixture read_mixture(const Reader& r) {
         "mixture.x1 is required (binary shorthand, in (0, 1)); or give masses, diameters and fractions for the "
         "general form");
   const double x1 = r.number("mixture", "x1", 0.5, 0.0, 1.0, true, true, "(0, 1)");
-  const double inf = std::numeric_limits<double>::infinity();
-  const double mr = r.number("mixture", "mass_ratio", 1.0, 0.0, inf, true, true, "(0, inf)");
-  const double sr = r.number("mixture", "size_ratio", 1.0, 0.0, inf, true, true, "(0, inf)");
+  const double mr = r.number("mixture", "mass_ratio", 1.0, 1.0 / core::kScaleMax, core::kScaleMax, false, false,
+                             "[1e-100, 1e100]");
+  const double sr = r.number("mixture", "size_ratio", 1.0, 1.0 / core::kScaleMax, core::kScaleMax, false, false,
+                             "[1e-100, 1e100]");
   const bool common = r.has("mixture", "alpha");
   const double a = common ? r.number("mixture", "alpha", 1.0, 0.0, 1.0, true, false, "(0, 1]") : 1.0;
   if (common && r.get("mixture", "alpha")->is_array())

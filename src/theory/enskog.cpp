@@ -43,6 +43,7 @@ std::string idx2(const char* name, int i, int j) {
 }
 
 bool positive_finite(double v) { return v > 0.0 && std::isfinite(v); }
+bool in_scale(double v) { return v >= 1e-100 && v <= 1e100; }
 
 /// Checks the input (throws std::invalid_argument naming field, value and allowed range).
 void validate(const MixtureParams& p) {
@@ -58,10 +59,11 @@ void validate(const MixtureParams& p) {
     throw std::invalid_argument("enskog: alpha is " + std::to_string(p.alpha.rows()) + " x " +
                                 std::to_string(p.alpha.cols()) + " but must be s x s with s = " +
                                 std::to_string(s));
-  if (!(p.phi > 0.0 && p.phi < kPhiMax)) fail("phi", p.phi, "(0, 0.64)");
+  // numeric ranges as core::kPhiMin / core::kScaleMax (core/mixture.hpp, where they are justified)
+  if (!(p.phi >= 1e-100 && p.phi < kPhiMax)) fail("phi", p.phi, "[1e-100, 0.64)");
   for (int i = 0; i < s; ++i) {
-    if (!positive_finite(p.mass[i])) fail(idx("mass", i), p.mass[i], "(0, inf)");
-    if (!positive_finite(p.diameter[i])) fail(idx("diameter", i), p.diameter[i], "(0, inf)");
+    if (!in_scale(p.mass[i])) fail(idx("mass", i), p.mass[i], "[1e-100, 1e100]");
+    if (!in_scale(p.diameter[i])) fail(idx("diameter", i), p.diameter[i], "[1e-100, 1e100]");
   }
   double sum = 0.0;
   for (int i = 0; i < s; ++i) {
@@ -492,8 +494,8 @@ Eigen::MatrixXd collision_rates_internal(const Mix& r, const double* T) {
 MixtureParams MixtureParams::binary(double x1, double mass_ratio, double size_ratio, double phi, double alpha11,
                                     double alpha22, double alpha12) {
   if (!(x1 > 0.0 && x1 < 1.0)) fail("x1", x1, "(0, 1)");
-  if (!positive_finite(mass_ratio)) fail("mass_ratio", mass_ratio, "(0, inf)");
-  if (!positive_finite(size_ratio)) fail("size_ratio", size_ratio, "(0, inf)");
+  if (!in_scale(mass_ratio)) fail("mass_ratio", mass_ratio, "[1e-100, 1e100]");
+  if (!in_scale(size_ratio)) fail("size_ratio", size_ratio, "[1e-100, 1e100]");
   MixtureParams p;
   p.mass = {mass_ratio, 1.0};
   p.diameter = {size_ratio, 1.0};

@@ -101,7 +101,8 @@ TEST(Cli, SceneErrorsExit2WithMessage) {
     std::string sets, expect;
   } cases[] = {
       {"--set mixture.alpha=1.2", "mixture.alpha = 1.2 is outside the allowed range (0, 1]"},
-      {"--set mixture.phi=0.64", "mixture.phi = 0.64 is outside the allowed range (0, 0.64)"},
+      {"--set mixture.phi=0.64", "mixture.phi = 0.64 is outside the allowed range [1e-100, 0.64)"},
+      {"--set mixture.mass_ratio=1e308", "mixture.mass_ratio = 1e+308 is outside the allowed range [1e-100, 1e100]"},
       {"--set mixture.x1=1", "mixture.x1 = 1 is outside the allowed range (0, 1)"},
       {"--set mixture.mass_ratio=-1", "mixture.mass_ratio = -1"},
       {"--set engine.knd=soft", "did you mean engine.kind?"},
@@ -127,9 +128,9 @@ TEST(Cli, SceneErrorsExit2WithMessage) {
   } files[] = {
       {general, "mixture.fractions sum to 1.1"},
       {sub(ok_fractions, "diameters = [1.0, 1.0]", "diameters = [1.0, 0.0]"),
-       "mixture.diameters[1] = 0 is outside the allowed range (0, inf)"},
+       "mixture.diameters[1] = 0 is outside the allowed range [1e-100, 1e100]"},
       {sub(ok_fractions, "masses = [1.0, 2.0]", "masses = [-1.0, 2.0]"),
-       "mixture.masses[0] = -1 is outside the allowed range (0, inf)"},
+       "mixture.masses[0] = -1 is outside the allowed range [1e-100, 1e100]"},
       {std::string(kScene) + "[enigne]\nkind = \"soft\"\n", "unknown section [enigne] (did you mean [engine]?)"},
       {std::string(kScene) + "[run]\nseed = -4\n", "run.seed = -4 is outside the allowed range"},
       {std::string(kScene) + "[engine]\nsteps_per_contact = 4\n", "engine.steps_per_contact = 4 is outside the allowed range [10, 100000]"},

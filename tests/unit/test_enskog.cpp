@@ -701,7 +701,7 @@ TEST(EnskogValidation, EachPathThrowsNamingTheField) {
   } catch (const std::invalid_argument& e) {
     const std::string w = e.what();
     EXPECT_NE(w.find("0.7"), std::string::npos) << w;
-    EXPECT_NE(w.find("(0, 0.64)"), std::string::npos) << w;
+    EXPECT_NE(w.find("[1e-100, 0.64)"), std::string::npos) << w;
   }
   // The free functions validate too.
   MixtureParams bad = ok;

@@ -79,7 +79,14 @@ TEST(Mixture, ValidationNamesTheField) {
     return std::string("no error");
   };
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1, 0.7, 0.9, 0.9, 0.9); }).find("mixture.phi = 0.7"), std::string::npos);
-  EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1, 0.0, 0.9, 0.9, 0.9); }).find("(0, 0.64)"), std::string::npos);
+  EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1, 0.0, 0.9, 0.9, 0.9); }).find("[1e-100, 0.64)"), std::string::npos);
+  EXPECT_EQ(msg([] { Mixture::binary(0.5, 1, 1, 1e-100, 0.9, 0.9, 0.9); }), "no error");
+  // numeric range of masses and sizes (core::kScaleMax: the theory's T1/T2 was wrong by 1e100 at
+  // m1/m2 = 1e308); 1e100 itself is accepted
+  EXPECT_NE(msg([] { Mixture::binary(0.5, 1e308, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.mass_ratio = 1e+308 is outside the allowed range [1e-100, 1e100]"),
+            std::string::npos);
+  EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1e-101, 0.2, 0.9, 0.9, 0.9); }).find("mixture.size_ratio"), std::string::npos);
+  EXPECT_EQ(msg([] { Mixture::binary(0.5, 1e100, 1e-100, 0.2, 0.9, 0.9, 0.9); }), "no error");
   EXPECT_NE(msg([] { Mixture::binary(1.5, 1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.x1"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, -1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.mass_ratio"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 0, 0.2, 0.9, 0.9, 0.9); }).find("mixture.size_ratio"), std::string::npos);

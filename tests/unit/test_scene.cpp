@@ -133,10 +133,12 @@ TEST(SceneErrors, AlphaOutOfRange) {
 }
 
 TEST(SceneErrors, PhiOutOfRange) {
-  for (const char* v : {"0", "-0.2", "0.64", "0.7"}) {
+  // 1e-200: below the numeric floor 1e-100 (core::kPhiMin: the theory's viscosity system
+  // underflows to singular there); 1e-100 itself is accepted.
+  for (const char* v : {"0", "-0.2", "0.64", "0.7", "1e-200"}) {
     const auto m = error_of(kBase, {std::string("mixture.phi=") + v});
     EXPECT_TRUE(mentions(m, "mixture.phi = ")) << v;
-    EXPECT_TRUE(mentions(m, "(0, 0.64)")) << v;
+    EXPECT_TRUE(mentions(m, "[1e-100, 0.64)")) << v;
     EXPECT_TRUE(mentions(m, "random close packing")) << v;
   }
 }

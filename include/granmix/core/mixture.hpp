@@ -12,6 +12,14 @@ namespace granmix::core {
 
 /// Random close packing: the largest solid volume fraction accepted anywhere in granmix.
 inline constexpr double kPhiRandomClosePacking = 0.64;
+/// Numeric range of the inputs (not physics): phi >= kPhiMin, and every mass, diameter, mass
+/// ratio and size ratio in [1/kScaleMax, kScaleMax]. The theory module forms products of up to
+/// four masses or sizes; measured: T1/T2 / (m1/m2) is constant to 1e-12 from 1e4 up to
+/// m1/m2 = 1e200 but 2.7e206 instead of 7.8e306 at 1e308, and the viscosity system is exact at
+/// phi = 1e-150 but singular (underflow) at 1e-200. 1e100 keeps both far inside; the event
+/// engine refuses gases far denser than 1e-100 already (too dilute to run below ~1e-13).
+inline constexpr double kPhiMin = 1e-100;
+inline constexpr double kScaleMax = 1e100;
 
 struct Mixture {
   std::vector<double> mass;      ///< m_i > 0
