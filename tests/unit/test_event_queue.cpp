@@ -167,3 +167,25 @@ TEST(CalendarQueue, FarKeysAndNeverKeys) {
     EXPECT_EQ(c.top(), 5);
   }
 }
+
+TEST(CalendarQueue, WidthFollowsTheBulkNotAFarTenth) {
+  // One species 1e8 times heavier (event engine, m1/m2 = 1e8): 10 % of the keys (its crossings)
+  // lie ~1e6 later than the rest (exponential, mean 1). The plain mean of the keys (1e5) set a
+  // width that put every near key in one bucket (each top() scanned them all: 2.3e5 instead of
+  // 7.3e5 collisions/s). The width must follow the near 90 %: per_bucket x mean / n = 3 x 1 / 1800
+  // = 1.7e-3 here (n = 2000 <= kSmallN: 3 keys per bucket); the heavy-tailed mean gives 3e2.
+  // Bound 1e-2: 6x above the target (the sampled median's scatter is a few per cent), 4 orders
+  // below the old width. Then the usual exactness check on a workload with such keys.
+  std::mt19937_64 rng(5);
+  const std::int32_t n = 2000;
+  std::exponential_distribution<double> ex(1.0);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<double> keys(n);
+  for (auto& k : keys) k = u(rng) < 0.1 ? 1e6 * (1.0 + ex(rng)) : ex(rng);
+  Checked c(keys);
+  EXPECT_LT(c.q.width(), 1e-2);
+  EXPECT_GT(c.q.width(), 1e-4);
+  int bad = 0;
+  run_workload(c, rng, 20000, 0.5, [&] { return u(rng) < 0.1 ? 1e6 * (1.0 + ex(rng)) : ex(rng); }, &bad);
+  EXPECT_EQ(bad, 0);
+}

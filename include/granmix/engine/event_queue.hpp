@@ -69,13 +69,33 @@ class CalendarQueue {
   double& key_ref(std::int32_t i) { return node_[i].key; }
 
   /// Relink every particle from its key, with the bucket width chosen from the keys' spread.
+  ///
+  /// The spread is the mean of key - kmin over the keys below 16 x its median (the median from a
+  /// sample of at most 1024 keys): where a few keys lie far out the plain mean followed them. At
+  /// m1/m2 = 1e8 the heavy species' crossings, ~1e4 times later than the light one's events, set
+  /// a width that put every light key in one bucket, and the search scanned it all at every event
+  /// (CalendarQueue::top 51 % of the run, 2.3e5 collisions/s at N = 2000 against 8.6e5 at 1e2).
+  /// In a dense gas the keys are about exponential, and the cut at 16 medians (11 means) drops
+  /// ~2e-5 of them: the width is the plain mean's to ~2e-4.
   void rebuild() {
     double kmin = std::numeric_limits<double>::infinity();
     for (const Node& nd : node_) kmin = std::min(kmin, nd.key);
+    double cut = std::numeric_limits<double>::infinity();
+    {
+      std::vector<double> sample;
+      const std::size_t stride = std::max<std::size_t>(1, node_.size() / 1024);
+      for (std::size_t i = 0; i < node_.size(); i += stride)
+        if (node_[i].key < kFinite) sample.push_back(node_[i].key - kmin);
+      if (!sample.empty()) {
+        auto mid = sample.begin() + static_cast<std::ptrdiff_t>(sample.size() / 2);
+        std::nth_element(sample.begin(), mid, sample.end());
+        if (*mid > 0.0) cut = 16.0 * *mid;
+      }
+    }
     double sum = 0.0;
     std::size_t n = 0;
     for (const Node& nd : node_)
-      if (nd.key < kFinite) {
+      if (nd.key < kFinite && nd.key - kmin <= cut) {
         sum += nd.key - kmin;
         ++n;
       }
