@@ -16,17 +16,17 @@ inline constexpr double kPhiRandomClosePacking = 0.64;
 /// ratio and size ratio in [1/kScaleMax, kScaleMax]. The theory module forms products of up to
 /// four masses or sizes; measured: T1/T2 / (m1/m2) is constant to 1e-12 from 1e4 up to
 /// m1/m2 = 1e200 but 2.7e206 instead of 7.8e306 at 1e308, and the viscosity system is exact at
-/// phi = 1e-150 but singular (underflow) at 1e-200. 1e100 keeps both far inside; the event
-/// engine refuses gases far denser than 1e-100 already (too dilute to run below ~1e-13).
+/// phi = 1e-150 but singular (underflow) at 1e-200. 1e100 keeps both far inside. (The event
+/// engine refuses much more: gases below phi ~ 1e-13, too dilute to run.)
 inline constexpr double kPhiMin = 1e-100;
 inline constexpr double kScaleMax = 1e100;
 
 struct Mixture {
-  std::vector<double> mass;      ///< m_i > 0
-  std::vector<double> diameter;  ///< sigma_i > 0
+  std::vector<double> mass;      ///< m_i in [1e-100, 1e100] (kScaleMax)
+  std::vector<double> diameter;  ///< sigma_i in [1e-100, 1e100]
   std::vector<double> fraction;  ///< mole fractions x_i > 0, sum 1
   std::vector<double> alpha;     ///< restitution alpha_ij, s*s row-major, symmetric, each in (0, 1]
-  double phi = 0.1;              ///< solid volume fraction (pi/6) sum_i n_i sigma_i^3, in (0, 0.64)
+  double phi = 0.1;              ///< solid volume fraction (pi/6) sum_i n_i sigma_i^3, in [1e-100, 0.64)
 
   /// The paper's binary shorthand: x1, m1/m2, sigma1/sigma2, phi, alpha11, alpha22, alpha12
   /// (sigma_2 = m_2 = 1). Validates.
