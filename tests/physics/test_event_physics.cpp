@@ -8,6 +8,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <string>
+#include <utility>
 
 #include "granmix/engine/event.hpp"
 #include "granmix/engine/run.hpp"
@@ -134,14 +135,16 @@ TEST(EventPhysics, DiluteGasMeetsItsPairsAtContact) {
   // Now such a collision is predicted again from within 32 sigma_ij and the clock restarts every
   // 1e5 sigma of flight. Check: at each of the first 60 collisions (elastic binary, N = 20, no
   // rescaling), the pair's distance in the snapshot at that moment is sigma to 1e-9 sigma (the
-  // engine's overlap bound; measured at most 4.4e-11 at phi = 1e-9, 1.7e-11 at 1e-6).
-  for (double phi : {1e-6, 1e-9}) {
-    SCOPED_TRACE("phi = " + std::to_string(phi));
+  // engine's overlap bound; measured at most 4.4e-11 at phi = 1e-9, 1.7e-11 at 1e-6). The
+  // all-pairs reference mode (horizons instead of cells) at phi = 1e-6 as well.
+  for (const auto& [phi, reference] : {std::pair{1e-6, false}, std::pair{1e-9, false}, std::pair{1e-6, true}}) {
+    SCOPED_TRACE("phi = " + std::to_string(phi) + (reference ? ", reference mode" : ""));
     const Mixture m = Mixture::binary(0.1, 4.0, 1.0, phi, 1, 1, 1);
     const BoxCount box = granmix::core::box_for_count(m, 20);
     Scene sc;
     sc.mixture = m;
     sc.run.rescale = false;
+    sc.engine.reference = reference;
     granmix::engine::EventEngine e(sc, box, 1);
     e.record_collisions(true);
     double worst = 0;
@@ -154,8 +157,8 @@ TEST(EventPhysics, DiluteGasMeetsItsPairsAtContact) {
       for (double v : d) d2 += std::pow(v - sn.L * std::nearbyint(v / sn.L), 2);
       worst = std::max(worst, std::abs(std::sqrt(d2) - 1.0));  // sigma_11 = sigma_12 = sigma_22 = 1
     }
-    std::printf("[dilute phi=%g N=20] largest |r - sigma| at 60 collisions: %.3g sigma (clock %.3g)\n", phi, worst,
-                e.time());
+    std::printf("[dilute phi=%g N=20%s] largest |r - sigma| at 60 collisions: %.3g sigma (clock %.3g)\n", phi,
+                reference ? ", reference" : "", worst, e.time());
     EXPECT_LT(worst, 1e-9);
   }
 }
