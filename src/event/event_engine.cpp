@@ -282,9 +282,7 @@ class EventEngine::Impl {
       if (a < 0 || a >= s_) throw core::InputError("event engine: species id out of range in the initial state");
       p_[i].sp = static_cast<std::uint8_t>(a);
       ++count[a];
-      p_[i].x -= L_ * std::floor(p_[i].x / L_);
-      p_[i].y -= L_ * std::floor(p_[i].y / L_);
-      p_[i].z -= L_ * std::floor(p_[i].z / L_);
+      wrap_into_box(i);
     }
     Ni_ = count;
     init = core::Snapshot();  // release the initial state before the other arrays are allocated
@@ -1018,6 +1016,13 @@ class EventEngine::Impl {
     p_[i].t = now_;
   }
 
+  /// Position into [0, L) (the reference mode and the initial state: no image count to keep).
+  void wrap_into_box(std::int32_t i) {
+    p_[i].x -= L_ * std::floor(p_[i].x / L_);
+    p_[i].y -= L_ * std::floor(p_[i].y / L_);
+    p_[i].z -= L_ * std::floor(p_[i].z / L_);
+  }
+
   void step() {
     const std::int32_t i = queue_.top();
     now_ = queue_.key(i);
@@ -1046,9 +1051,7 @@ class EventEngine::Impl {
       if (pi.time < kNever) {
         if (std::max({std::abs(p_[i].x), std::abs(p_[i].y), std::abs(p_[i].z)}) > 100.0 * L_) {
           advance_particle(i);
-          p_[i].x -= L_ * std::floor(p_[i].x / L_);
-          p_[i].y -= L_ * std::floor(p_[i].y / L_);
-          p_[i].z -= L_ * std::floor(p_[i].z / L_);
+          wrap_into_box(i);
         }
         predict_collision(i);
       }
@@ -1192,30 +1195,10 @@ class EventEngine::Impl {
   /// Every particle moved to now, all clocks shifted by -now (clock_base_ keeps the offset) and
   /// every collision predicted afresh (kRebaseFlight; N predictions, as at a rescale).
   __attribute__((noinline, cold)) void rebase_clock() {
-    tau_ += 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
-    t_tau_ = now_;
-    t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
-    t_at_scale_ = now_;
     synchronise();
-    shift_clock();
     for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
     requeue_all();
     set_rebase_time();
-  }
-
-  /// With every particle synchronised (clock = now) and the time integrals flushed to now:
-  /// restart the clock at 0, clock_base_ keeping the offset.
-  void shift_clock() {
-    const double T0 = now_;
-    clock_base_ += T0;
-    now_ = 0.0;
-    t_tau_ = 0.0;
-    t_at_scale_ = 0.0;
-    stall_time_ -= T0;
-    for (std::int32_t i = 0; i < N_; ++i) {
-      p_[i].t = 0.0;
-      if (std::isfinite(last_coll_[i])) last_coll_[i] -= T0;
-    }
   }
 
   void update_temperature() {
@@ -1315,8 +1298,12 @@ class EventEngine::Impl {
     return ke;
   }
 
-  /// Synchronise all particles to now and wrap them into the box.
+  /// Every particle to now and into the box, the time integrals (tau, unscaled time) flushed to
+  /// now, and the clock restarted at 0 (rescales and rebase_clock()).
   void synchronise() {
+    tau_ += 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
+    t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
+    const double T0 = now_;  // the clock restarts at 0, clock_base_ keeping the offset
     for (std::int32_t i = 0; i < N_; ++i) {
       advance_particle(i);
       const double kx = std::floor(p_[i].x / L_), ky = std::floor(p_[i].y / L_), kz = std::floor(p_[i].z / L_);
@@ -1328,7 +1315,14 @@ class EventEngine::Impl {
         p_[i].img[1] = static_cast<std::int8_t>(p_[i].img[1] - static_cast<int>(ky));
         p_[i].img[2] = static_cast<std::int8_t>(p_[i].img[2] - static_cast<int>(kz));
       }
+      p_[i].t = 0.0;
+      if (std::isfinite(last_coll_[i])) last_coll_[i] -= T0;
     }
+    clock_base_ += T0;
+    now_ = 0.0;
+    t_tau_ = 0.0;
+    t_at_scale_ = 0.0;
+    stall_time_ -= T0;
   }
 
   /// Rescale the peculiar velocities about the centre-of-mass velocity V: v -> V + f (v - V).
@@ -1338,12 +1332,7 @@ class EventEngine::Impl {
   /// rescaling (triggered by the total energy) stops, and the peculiar motion collapses (the stall
   /// "clock advanced 0" of a 258-particle run at ~840 cpp). About V the momentum is conserved.
   void rescale_velocities() {
-    tau_ += 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
-    t_tau_ = now_;
-    t_unscaled_acc_ += std::exp(ln_scale_) * (now_ - t_at_scale_);
-    t_at_scale_ = now_;
     synchronise();
-    shift_clock();  // the clock restarts at every synchronisation (rebase_clock())
     double V[3];
     const double ke = peculiar_kinetic_energy(V);
     if (!(ke > 0.0)) throw core::RunError("event engine: kinetic energy is zero, cannot rescale");

@@ -82,7 +82,8 @@ class CalendarQueue {
     for (const Node& nd : node_) kmin = std::min(kmin, nd.key);
     double cut = std::numeric_limits<double>::infinity();
     {
-      std::vector<double> sample;
+      std::vector<double>& sample = sample_;  // kept: rebuilds come at every resort and rebase
+      sample.clear();
       const std::size_t stride = std::max<std::size_t>(1, node_.size() / 1024);
       for (std::size_t i = 0; i < node_.size(); i += stride)
         if (node_[i].key < kFinite) sample.push_back(node_[i].key - kmin);
@@ -301,6 +302,7 @@ class CalendarQueue {
   std::int64_t redistribute_at_ = 1;  ///< cur_ at the next redistribution of the overflow list
   double w_ = 1.0, inv_w_ = 1.0;
   double per_bucket_ = kPerBucket;
+  std::vector<double> sample_;  ///< rebuild()'s sample of keys (at most ~1024)
   std::uint64_t pops_ = 0;  ///< top() searches since the last revolution
   std::int32_t top_ = -1;   ///< cached top(), -1 when unknown
   std::int32_t second_ = -1;  ///< second_hint()
