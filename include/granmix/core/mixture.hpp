@@ -14,8 +14,9 @@ namespace granmix::core {
 inline constexpr double kPhiRandomClosePacking = 0.64;
 /// Numeric range of the inputs (not physics): phi >= kPhiMin, and every mass, diameter, mass
 /// ratio and size ratio in [1/kScaleMax, kScaleMax]. The theory module forms products of up to
-/// four masses or sizes; measured: T1/T2 / (m1/m2) is constant to 1e-12 from 1e4 up to
-/// m1/m2 = 1e200 but 2.7e206 instead of 7.8e306 at 1e308, and the viscosity system is exact at
+/// four masses or sizes; measured: T1/T2 / (m1/m2) tends to its large-ratio limit 0.07843234539
+/// and keeps it to 1e-11 from m1/m2 = 1e12 up to 1e200, but T1/T2 is 2.7e206 instead of 7.8e306
+/// at 1e308, and the viscosity system is exact at
 /// phi = 1e-150 but singular (underflow) at 1e-200. 1e100 keeps both far inside. (The event
 /// engine refuses much more: gases below phi ~ 1e-13, too dilute to run.)
 inline constexpr double kPhiMin = 1e-100;
