@@ -151,13 +151,19 @@ int run_sweep(const core::Mixture& base, const std::string& spec) {
     throw InputError("--sweep key \"" + key + "\" is not allowed; allowed: x1, mass-ratio, size-ratio, phi, alpha");
   if (key != "phi" && key != "alpha" && base.species() != 2)
     throw InputError("--sweep " + key + " needs a binary mixture (the scene has " + std::to_string(base.species()) + " species)");
-  const long count = static_cast<long>(std::floor((stop - start) / step + 1e-9)) + 1;
-  if (count > 10000000) throw InputError("--sweep " + spec + ": more than 1e7 points");
-  std::cout << key << ",chi11,chi12,chi22,T1_over_T2,zeta0_star,eta_star,eta_kinetic_star,eta_collisional_star,"
-                      "kappa_star,p_over_nT,kc_perp,L_vortex_over_sigma12,cooling_rate_per_cpp\n";
-  std::cout << std::setprecision(12);
-  for (long i = 0; i < count; ++i) {
+  // the count in double first: a tiny STEP (1e-300) made the cast to long overflow (undefined;
+  // it printed the header and no row, with exit status 0)
+  const double count_d = std::floor((stop - start) / step + 1e-9) + 1.0;
+  if (!(count_d <= 1e7)) throw InputError("--sweep " + spec + ": more than 1e7 points");
+  const long count = static_cast<long>(count_d);
+  // The points START + i STEP, the one within 1e-9 STEP of STOP set to STOP exactly (the sum
+  // misses it by round-off: alpha = 0.1:1:0.3 ended at 0.9999999999999999, printed as 1 with
+  // zeta0* = 1.2e-16 and a finite L_vortex of 8e8 instead of the elastic 0 and infinity).
+  auto point = [&](long i) {
     const double x = start + static_cast<double>(i) * step;
+    return std::abs(x - stop) <= 1e-9 * step ? stop : x;
+  };
+  auto mixture_at = [&](double x) {
     core::Mixture m = base;
     if (key == "phi") {
       m.phi = x;
@@ -171,6 +177,23 @@ int run_sweep(const core::Mixture& base, const std::string& spec) {
       m.diameter = {x * m.diameter[1], m.diameter[1]};
     }
     m.validate();
+    return m;
+  };
+  // Every allowed range is an interval, so the ends decide: an out-of-range sweep is refused
+  // before any output, not after a header and part of the rows.
+  for (long i : {0L, count - 1}) {
+    try {
+      mixture_at(point(i));
+    } catch (const InputError& e) {
+      throw InputError("--sweep " + spec + ": the point " + key + " = " + fmt(point(i), 12) + " is not allowed: " + e.what());
+    }
+  }
+  std::cout << key << ",chi11,chi12,chi22,T1_over_T2,zeta0_star,eta_star,eta_kinetic_star,eta_collisional_star,"
+                      "kappa_star,p_over_nT,kc_perp,L_vortex_over_sigma12,cooling_rate_per_cpp\n";
+  std::cout << std::setprecision(12);
+  for (long i = 0; i < count; ++i) {
+    const double x = point(i);
+    const core::Mixture m = mixture_at(x);
     const auto p = predict_or_input_error(m);
     const int s = p.s;
     const double c12 = s >= 2 ? p.chi(0, 1) : p.chi(0, 0), c22 = s >= 2 ? p.chi(1, 1) : p.chi(0, 0);

@@ -198,6 +198,35 @@ TEST(Cli, TheorySweepCsv) {
   EXPECT_NE(r.out.find("\n4,"), std::string::npos);
 }
 
+// A sweep's last point is STOP itself, not START + k STEP with its round-off: alpha = 0.1:1:0.3
+// summed to 0.9999999999999999, whose row read zeta0* = 1.2e-16 and L_vortex = 8e8 sigma; at
+// alpha = 1 exactly the theory gives zeta0* = 0 and no vortex (inf).
+TEST(Cli, TheorySweepEndsExactlyAtStop) {
+  const auto r = run("theory --x1 0.5 --phi 0.1 --alpha 0.9 --sweep alpha=0.1:1.0:0.3", false);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const auto last = r.out.substr(r.out.rfind("\n", r.out.size() - 2) + 1);
+  EXPECT_EQ(last.rfind("1,", 0), 0u) << last;
+  EXPECT_NE(last.find(",0,"), std::string::npos) << last;        // zeta0* = 0 exactly
+  EXPECT_NE(last.find(",inf,0\n"), std::string::npos) << last;  // L_vortex inf, cooling rate 0
+}
+
+// A sweep that leaves the allowed range is refused before any row is printed (no CSV header on
+// stdout, status 2), naming the point; a STEP so small that the point count overflows a long
+// (1e-300: the cast was undefined and printed a header with no rows, status 0) is refused too.
+TEST(Cli, TheorySweepRefusedBeforeOutput) {
+  auto r = run("theory --x1 0.5 --phi 0.1 --alpha 0.9 --sweep x1=0:1:0.25", false);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.out, "");
+  r = run("theory --x1 0.5 --phi 0.1 --alpha 0.9 --sweep x1=0:1:0.25");
+  EXPECT_NE(r.out.find("the point x1 = 0 is not allowed"), std::string::npos) << r.out;
+  r = run("theory --x1 0.5 --phi 0.1 --alpha 0.9 --sweep phi=0.5:0.7:0.05", false);
+  EXPECT_EQ(r.status, 2);
+  EXPECT_EQ(r.out, "");
+  r = run("theory --x1 0.5 --phi 0.1 --alpha 0.9 --sweep phi=0.1:0.2:1e-300");
+  EXPECT_EQ(r.status, 2);
+  EXPECT_NE(r.out.find("more than 1e7 points"), std::string::npos) << r.out;
+}
+
 // ------------------------------------------------------------------------------- run / spectrum / modes
 namespace {
 const char* kRunScene = R"(
