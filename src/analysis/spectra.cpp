@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 #include <string>
 
 #include "granmix/core/error.hpp"
@@ -156,6 +158,14 @@ ParticlesView ParticlesView::of(const core::Snapshot& s) {
   return v;
 }
 
+namespace {
+std::string g6(double v) {
+  std::ostringstream s;
+  s << std::setprecision(6) << v;
+  return s.str();
+}
+}  // namespace
+
 void ParticlesView::validate() const {
   if (N == 0) throw InputError("particles: N = 0, need at least 1 particle");
   if (!(L > 0) || !std::isfinite(L)) throw InputError("particles: L = " + std::to_string(L) + ", need L > 0");
@@ -166,10 +176,19 @@ void ParticlesView::validate() const {
     if (!(mass[i] > 0) || !std::isfinite(mass[i]))
       throw InputError("particles: mass[" + std::to_string(i) + "] = " + std::to_string(mass[i]) +
                        ", need > 0");
-  for (std::size_t j = 0; j < N; ++j)
+  for (std::size_t j = 0; j < N; ++j) {
     if (species[j] < 0 || species[j] >= s)
       throw InputError("particles: species[" + std::to_string(j) + "] = " + std::to_string(species[j]) +
                        ", need in [0, " + std::to_string(s) + ")");
+    // a NaN or infinite coordinate has no grid cell or Fourier phase (the CIC grid's cast of it
+    // to int was undefined); such a state is refused, not turned into a spectrum of NaNs. Beyond
+    // 1e9 L a phase k x carries a round-off of ~1e-6 rad (granmix wraps at 100 L at most).
+    const double q = x[j] + y[j] + z[j] + vx[j] + vy[j] + vz[j];
+    if (!std::isfinite(q) || std::abs(x[j]) > 1e9 * L || std::abs(y[j]) > 1e9 * L || std::abs(z[j]) > 1e9 * L)
+      throw InputError("particles: particle " + std::to_string(j) + " has a position or velocity that is not finite "
+                       "(or a position beyond 1e9 L, where its Fourier phases lose 1e-6): (" + g6(x[j]) + ", " + g6(y[j]) +
+                       ", " + g6(z[j]) + "), (" + g6(vx[j]) + ", " + g6(vy[j]) + ", " + g6(vz[j]) + ")");
+  }
 }
 
 ThermalState thermal_state(const ParticlesView& p) {

@@ -308,17 +308,31 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
 }
 
 int spectrum_cmd(const std::string& file, bool json, int grid) {
-  std::vector<std::size_t> shape;
+  // Every array of the file is checked against the others before it is indexed: the file may be
+  // another program's H5MD, or edited (a hand-made file with species -1, no snapshot or a short
+  // velocity array crashed this command, and species 1e9 asked for 8 GB of masses).
+  auto bad = [&file](const std::string& what) { return InputError(file + ": " + what); };
+  std::vector<std::size_t> shape, vshape;
   const auto pos = io::h5_read_doubles(file, "/particles/all/position/value", &shape);
-  if (shape.size() != 3 || shape[2] != 3) throw InputError(file + ": /particles/all/position/value is not [S][N][3]");
-  const auto vel = io::h5_read_doubles(file, "/particles/all/velocity/value");
+  if (shape.size() != 3 || shape[2] != 3) throw bad("/particles/all/position/value is not [S][N][3]");
+  const std::size_t S = shape[0], N = shape[1];
+  if (S == 0 || N == 0) throw bad("/particles/all/position/value holds no snapshot (shape [" + std::to_string(S) + "][" + std::to_string(N) + "][3])");
+  const auto vel = io::h5_read_doubles(file, "/particles/all/velocity/value", &vshape);
+  if (vshape != shape) throw bad("/particles/all/velocity/value must have the shape of the positions, [" + std::to_string(S) + "][" + std::to_string(N) + "][3]");
   const auto mass = io::h5_read_doubles(file, "/particles/all/mass");
   const auto species_d = io::h5_read_doubles(file, "/particles/all/species");
+  if (mass.size() != N || species_d.size() != N)
+    throw bad("/particles/all/mass and /particles/all/species must hold N = " + std::to_string(N) + " values (they hold " +
+              std::to_string(mass.size()) + " and " + std::to_string(species_d.size()) + ")");
   const auto edges = io::h5_read_doubles(file, "/particles/all/box/edges");
+  if (edges.empty() || !(edges[0] > 0) || !std::isfinite(edges[0]))
+    throw bad("/particles/all/box/edges must hold the box side, a finite number > 0");
+  for (double e : edges)
+    if (e != edges[0]) throw bad("/particles/all/box/edges: the box must be a cube (equal edges)");
   const auto cpps = io::h5_read_doubles(file, "/particles/all/position/cpp");
-  const std::size_t S = shape[0], N = shape[1];
+  if (cpps.size() != S) throw bad("/particles/all/position/cpp must hold one value per snapshot (" + std::to_string(S) + ")");
   core::Snapshot snap;
-  snap.L = edges.at(0);
+  snap.L = edges[0];
   snap.cpp = cpps.back();
   const std::size_t off = (S - 1) * N * 3;
   int ns = 0;
@@ -329,19 +343,45 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     snap.vx.push_back(vel[off + 3 * i]);
     snap.vy.push_back(vel[off + 3 * i + 1]);
     snap.vz.push_back(vel[off + 3 * i + 2]);
-    const int sp = static_cast<int>(species_d[i]);
+    const double spd = species_d[i];
+    if (!(spd >= 0 && spd < 256) || spd != std::floor(spd))
+      throw bad("/particles/all/species[" + std::to_string(i) + "] = " + (std::isnan(spd) ? std::string("nan") : fmt(spd, 6)) +
+                ", need an integer in [0, 255]");
+    const int sp = static_cast<int>(spd);
     snap.species.push_back(sp);
     ns = std::max(ns, sp + 1);
   }
   snap.mass.assign(static_cast<std::size_t>(ns), 0.0);
-  for (std::size_t i = 0; i < N; ++i) snap.mass[static_cast<std::size_t>(snap.species[i])] = mass[i];
+  for (std::size_t i = 0; i < N; ++i) {
+    double& m = snap.mass[static_cast<std::size_t>(snap.species[i])];
+    if (m != 0.0 && mass[i] != m)
+      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + fmt(mass[i], 17) + " differs from the mass " + fmt(m, 17) +
+                " of another particle of species " + std::to_string(snap.species[i]) + " (one mass per species)");
+    m = mass[i];
+  }
+  for (int a = 0; a < ns; ++a)
+    if (snap.mass[static_cast<std::size_t>(a)] == 0.0)
+      throw bad("species " + std::to_string(a) + " has no particle (species must be numbered 0, 1, ... without gaps)");
   const auto view = analysis::ParticlesView::of(snap);
   const analysis::ShellSpectrum ex = analysis::exact_shell_spectrum(view, 8);
   std::optional<analysis::ShellSpectrum> gs;
-  if (grid > 0) gs = analysis::GridSpectrum(grid).compute(view);
+  if (grid > 0) {
+    // refused here rather than left to the kernel's out-of-memory kill (M = 1024 with two
+    // species is 60 GB; this check is what keeps a --grid the machine cannot hold a message)
+    const double need = analysis::GridSpectrum::bytes(grid, ns), avail = engine::available_memory_bytes();
+    if (avail > 0.0 && need > 0.9 * avail) {
+      int fit = grid;
+      while (fit > analysis::GridSpectrum::kMinGrid && analysis::GridSpectrum::bytes(fit, ns) > 0.9 * avail) fit -= 2;
+      throw InputError("--grid " + std::to_string(grid) + " needs about " + fmt(need / 1073741824.0, 3) + " GiB for " +
+                       std::to_string(ns) + " species, more than 90 % of the " + fmt(avail / 1073741824.0, 3) +
+                       " GiB this machine has available (MemAvailable): use --grid " + std::to_string(fit) + " or less");
+    }
+    gs = analysis::GridSpectrum(grid).compute(view);
+  }
 
   // The detector's verdict from the recorded lowest-shell modes and the stored scene.
   std::optional<analysis::DetectorResult> verdict;
+  std::string malformed;
   try {
     const core::Scene sc = io::parse_scene(io::h5_read_string(file, "/granmix/scene"), file + ":/granmix/scene");
     std::vector<std::size_t> ms;
@@ -355,6 +395,11 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     series.N = static_cast<std::int64_t>(N);
     for (double v : shells) series.shells.push_back(static_cast<int>(v));
     const std::size_t sh = series.shells.size();
+    if (E.size() != mc.size() * sh || Ed.size() != E.size() || Ep.size() != E.size()) {
+      malformed = "/observables/modes: the E_perp, E_par and E_density series must be [" + std::to_string(mc.size()) +
+                  " records][" + std::to_string(sh) + " shells]";
+      throw InputError(malformed);
+    }
     for (std::size_t t = 0; t < mc.size(); ++t) {
       analysis::ModeRecord rec;
       rec.cpp = mc[t];
@@ -365,7 +410,9 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     }
     verdict = analysis::detect_vortex(series, analysis::DetectorSettings::from_scene(sc));
   } catch (const InputError&) {
-    // no recorded modes (analysis.vortex = false): spectra only
+    // no recorded modes (analysis.vortex = false): spectra only; but recorded modes that do not
+    // fit together are an error of the file, not an absence
+    if (!malformed.empty()) throw bad(malformed);
   }
 
   if (json) {

@@ -1,15 +1,18 @@
 // The command-line program as a user meets it: exit status and messages of every error path,
 // help and version, and the theory command's outputs.
 #include <gtest/gtest.h>
+#include <hdf5.h>
 #include <sys/wait.h>
 
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <cstdlib>
 #include <limits>
 #include <string>
+#include <vector>
 
 #include "granmix_test_paths.hpp"
 
@@ -335,6 +338,101 @@ TEST(CliRun, HdfOutputReadsBackAndSpectrumJudgesIt) {
   const auto t = run("spectrum " + h5);
   EXPECT_EQ(t.status, 0);
   EXPECT_NE(t.out.find("vortex detector: stable"), std::string::npos) << t.out;
+}
+
+namespace {
+/// Copy of `src` at `dst` with `dataset` replaced by doubles of the given shape (HDF5 C API).
+void write_variant(const std::string& src, const std::string& dst, const std::string& dataset,
+                   const std::vector<double>& values, const std::vector<hsize_t>& shape) {
+  std::filesystem::copy_file(src, dst, std::filesystem::copy_options::overwrite_existing);
+  const hid_t f = H5Fopen(dst.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  ASSERT_GE(f, 0);
+  ASSERT_GE(H5Ldelete(f, dataset.c_str(), H5P_DEFAULT), 0) << dataset;
+  const hid_t sp = H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr);
+  const hid_t d = H5Dcreate2(f, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  ASSERT_GE(d, 0);
+  if (!values.empty()) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
+  H5Dclose(d);
+  H5Sclose(sp);
+  H5Fclose(f);
+}
+/// The shape of a dataset of an HDF5 file.
+std::vector<hsize_t> dataset_shape(const std::string& path, const std::string& dataset) {
+  const hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  const hid_t d = H5Dopen2(f, dataset.c_str(), H5P_DEFAULT);
+  const hid_t sp = H5Dget_space(d);
+  std::vector<hsize_t> dims(static_cast<std::size_t>(H5Sget_simple_extent_ndims(sp)));
+  H5Sget_simple_extent_dims(sp, dims.data(), nullptr);
+  H5Sclose(sp);
+  H5Dclose(d);
+  H5Fclose(f);
+  return dims;
+}
+}  // namespace
+
+// `granmix spectrum` checks every array of the file against the others before it reads them: a
+// file from another H5MD writer or edited by hand is refused with the dataset named (status 2),
+// never read out of bounds. Before, species -1, an empty snapshot list or a missing cpp crashed
+// it (SIGSEGV), a short velocity or mass array was read past its end and printed figures, and
+// species 1e9 sized a mass table of 8 GB.
+TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
+  const std::string dir = std::string(GRANMIX_BINARY_DIR) + "/";
+  const std::string h5 = dir + "tests_cli_spec_base.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("spec_base", kRunScene) + " --out " + h5 + " --quiet --set run.cpp=20");
+  ASSERT_EQ(r.status, 0) << r.out;
+  ASSERT_EQ(run("spectrum " + h5 + " --json").status, 0);  // the unmodified file is read
+  const auto shape = dataset_shape(h5, "/particles/all/position/value");
+  ASSERT_EQ(shape.size(), 3u);
+  const hsize_t S = shape[0], N = shape[1];
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> pos_nan(S * N * 3, nan);
+  std::vector<double> species_neg(N, -1.0), species_big(N, 1e9), species_frac(N, 0.5);
+  struct Case {
+    std::string name, dataset;
+    std::vector<double> values;
+    std::vector<hsize_t> shape;
+    std::string expect;
+  } cases[] = {
+      {"s0", "/particles/all/position/value", {}, {0, N, 3}, "holds no snapshot"},
+      {"sneg", "/particles/all/species", species_neg, {N}, "/particles/all/species[0] = -1, need an integer in [0, 255]"},
+      {"sbig", "/particles/all/species", species_big, {N}, "/particles/all/species[0] = 1e+09"},
+      {"sfrac", "/particles/all/species", species_frac, {N}, "/particles/all/species[0] = 0.5"},
+      {"mshort", "/particles/all/mass", {1.0, 1.0, 1.0}, {3}, "must hold N = " + std::to_string(N) + " values (they hold 3 and"},
+      {"vshort", "/particles/all/velocity/value", std::vector<double>(9, 1.0), {1, 3, 3}, "must have the shape of the positions"},
+      {"edges", "/particles/all/box/edges", {1.0, 2.0, 3.0}, {3}, "the box must be a cube"},
+      {"edges0", "/particles/all/box/edges", {}, {0}, "must hold the box side"},
+      {"cpp0", "/particles/all/position/cpp", {}, {0}, "/particles/all/position/cpp must hold one value per snapshot"},
+      {"posnan", "/particles/all/position/value", pos_nan, {S, N, 3}, "particle 0 has a position or velocity that is not finite"},
+      {"modes", "/observables/modes/E_perp/value", std::vector<double>(6, 1.0), {3, 2}, "/observables/modes: the E_perp, E_par and E_density series must be"},
+  };
+  for (const auto& c : cases) {
+    const std::string f = dir + "tests_cli_spec_" + c.name + ".h5";
+    write_variant(h5, f, c.dataset, c.values, c.shape);
+    const auto s = run("spectrum " + f);
+    EXPECT_EQ(s.status, 2) << c.name << "\n" << s.out;
+    EXPECT_NE(s.out.find(c.expect), std::string::npos) << c.name << "\n" << s.out;
+  }
+}
+
+// A --grid whose transforms exceed 90 % of the memory available is refused with the largest grid
+// that fits (M = 1024 with two species needs 56 GiB: on a 24 GiB machine it was the kernel's
+// out-of-memory kill). Skipped on a machine that could hold it.
+TEST(CliSpectrum, GridTooLargeForTheMachineIsRefused) {
+  std::ifstream mi("/proc/meminfo");
+  std::string line;
+  double avail = 0;
+  while (std::getline(mi, line))
+    if (line.rfind("MemAvailable:", 0) == 0) avail = std::atof(line.c_str() + 13) * 1024.0;
+  const double m = 1024, need = 8 * m * m * m + 6 * 16 * m * m * (m / 2 + 1);  // GridSpectrum::bytes(1024, 2)
+  if (!(avail > 0) || need <= 0.9 * avail) GTEST_SKIP() << "this machine could hold --grid 1024";
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_spec_grid.h5";
+  std::remove(h5.c_str());
+  ASSERT_EQ(run("run " + write_scene("spec_grid", kRunScene) + " --out " + h5 + " --quiet --set run.cpp=5").status, 0);
+  const auto s = run("spectrum " + h5 + " --grid 1024");
+  EXPECT_EQ(s.status, 2) << s.out;
+  EXPECT_NE(s.out.find("--grid 1024 needs about 56.1 GiB for 2 species"), std::string::npos) << s.out;
+  EXPECT_NE(s.out.find("use --grid "), std::string::npos) << s.out;
 }
 
 // Flags given with values the scene would refuse are refused, not read as "not given"; --grid

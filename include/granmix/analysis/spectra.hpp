@@ -156,6 +156,12 @@ class GridSpectrum {
   explicit GridSpectrum(int M, bool measure = false);
   static constexpr int kMinGrid = 4, kMaxGrid = 1024;
   static bool valid_grid(long M) { return M >= kMinGrid && M <= kMaxGrid && M % 2 == 0; }
+  /// Bytes of the grids and transforms of compute() for s species: the M^3 real grid and one
+  /// half-spectrum of M^2 (M/2 + 1) complex values per field (M = 1024, s = 2: 60 GB; 256: 0.9 GB).
+  static double bytes(int M, int s) {
+    const double m = M, fields = 4.0 + (s >= 2 ? s : 0);
+    return 8.0 * m * m * m + fields * 16.0 * m * m * (m / 2 + 1);
+  }
   ~GridSpectrum();
   GridSpectrum(const GridSpectrum&) = delete;
   GridSpectrum& operator=(const GridSpectrum&) = delete;
