@@ -17,8 +17,13 @@ inline void default_thread_binding() {
   if (!std::getenv("OMP_PROC_BIND") && !std::getenv("OMP_PLACES")) setenv("OMP_PROC_BIND", "false", 0);
 }
 
+/// The most host threads granmix lets Kokkos start (Kokkos' OpenMP backend holds 512).
+constexpr long kMaxHostThreads = 512;
+
 /// RAII guard: initialises Kokkos from argc/argv (so --kokkos-threads / --kokkos-num-threads etc.
-/// pass through) and finalises it at scope exit. Only one may exist in a program.
+/// pass through) and finalises it at scope exit. Only one may exist in a program. A thread count
+/// outside [1, kMaxHostThreads] (flag, KOKKOS_NUM_THREADS or OMP_NUM_THREADS) and any flag
+/// Kokkos refuses throw core::InputError naming it; argc and argv are left as given.
 class Runtime {
  public:
   Runtime(int& argc, char** argv);

@@ -471,6 +471,36 @@ TEST(CliRun, SoftEngineJson) {
     EXPECT_TRUE(has_key(r.out, k)) << k << "\n" << r.out;
 }
 
+// Kokkos' OpenMP backend holds at most 512 threads and wrote past its table for more: 700
+// threads, by flag or by OMP_NUM_THREADS, ended in SIGSEGV inside Kokkos::initialize. Such a
+// count, a malformed one ("abc" threw std::invalid_argument "stoi", reported as an internal error),
+// and any flag Kokkos itself refuses are input errors (status 2) naming the flag or variable.
+TEST(CliRun, KokkosThreadCountsOutsideWhatKokkosHoldsAreRefused) {
+  const std::string f = write_scene("kokkos_flags", kRunScene) + " --engine soft --quiet --set run.cpp=1";
+  struct Case {
+    std::string prefix, args, expect;
+  } cases[] = {
+      {"", "--kokkos-threads=700", "--kokkos-threads = 700 is outside the allowed range: an integer in [1, 512]"},
+      {"", "--kokkos-threads=abc", "--kokkos-threads = abc is outside the allowed range"},
+      {"", "--kokkos-num-threads=0", "--kokkos-num-threads = 0 is outside the allowed range"},
+      {"env OMP_NUM_THREADS=700 ", "", "OMP_NUM_THREADS = 700 is outside the allowed range"},
+      {"env KOKKOS_NUM_THREADS=9999 ", "", "KOKKOS_NUM_THREADS = 9999 is outside the allowed range"},
+  };
+  for (const auto& c : cases) {
+    const auto r = run("run " + f + " " + c.args, true, c.prefix);
+    EXPECT_EQ(r.status, 2) << c.prefix << c.args << "\n" << r.out;
+    EXPECT_NE(r.out.find(c.expect), std::string::npos) << c.prefix << c.args << "\n" << r.out;
+  }
+  // Kokkos 3.4 throws on a malformed --kokkos-numa (reported as an input error); a Kokkos 4.x
+  // of the user's may warn and go on: either is accepted, a crash is not
+  const auto numa = run("run " + f + " --kokkos-numa=abc");
+  EXPECT_TRUE(numa.status == 0 ||
+              (numa.status == 2 && numa.out.find("Kokkos refused its command-line flags (--kokkos-numa=abc)") != std::string::npos))
+      << numa.status << "\n" << numa.out;
+  const auto ok = run("run " + f + " --json --kokkos-threads=2", false);
+  EXPECT_EQ(ok.status, 0) << ok.out;
+}
+
 TEST(CliRun, SoftEngineStdoutIsOnlyJson) {
   // stdout of --json must be one JSON object and nothing else (Kokkos' OpenMP start-up advice on
   // stdout once broke this when OMP_PROC_BIND was unset): the test unsets it for the child.
