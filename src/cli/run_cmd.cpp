@@ -352,15 +352,17 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     ns = std::max(ns, sp + 1);
   }
   snap.mass.assign(static_cast<std::size_t>(ns), 0.0);
+  std::vector<char> seen(static_cast<std::size_t>(ns), 0);
   for (std::size_t i = 0; i < N; ++i) {
-    double& m = snap.mass[static_cast<std::size_t>(snap.species[i])];
-    if (m != 0.0 && mass[i] != m)
-      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + fmt(mass[i], 17) + " differs from the mass " + fmt(m, 17) +
-                " of another particle of species " + std::to_string(snap.species[i]) + " (one mass per species)");
-    m = mass[i];
+    const auto a = static_cast<std::size_t>(snap.species[i]);
+    if (seen[a] && !(mass[i] == snap.mass[a]))
+      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + fmt(mass[i], 17) + " differs from the mass " +
+                fmt(snap.mass[a], 17) + " of another particle of species " + std::to_string(a) + " (one mass per species)");
+    snap.mass[a] = mass[i];
+    seen[a] = 1;
   }
   for (int a = 0; a < ns; ++a)
-    if (snap.mass[static_cast<std::size_t>(a)] == 0.0)
+    if (!seen[static_cast<std::size_t>(a)])
       throw bad("species " + std::to_string(a) + " has no particle (species must be numbered 0, 1, ... without gaps)");
   const auto view = analysis::ParticlesView::of(snap);
   const analysis::ShellSpectrum ex = analysis::exact_shell_spectrum(view, 8);
@@ -393,8 +395,16 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     analysis::ModeSeries series;
     series.L = snap.L;
     series.N = static_cast<std::int64_t>(N);
-    for (double v : shells) series.shells.push_back(static_cast<int>(v));
+    bool shells_ok = true;
+    for (double v : shells) {
+      shells_ok = shells_ok && v >= 1 && v <= 1e6 && v == std::floor(v);
+      series.shells.push_back(shells_ok ? static_cast<int>(v) : 0);
+    }
     const std::size_t sh = series.shells.size();
+    if (!shells_ok) {
+      malformed = "/observables/modes/shells/value must hold integers n^2 in [1, 1e6]";
+      throw InputError(malformed);
+    }
     if (E.size() != mc.size() * sh || Ed.size() != E.size() || Ep.size() != E.size()) {
       malformed = "/observables/modes: the E_perp, E_par and E_density series must be [" + std::to_string(mc.size()) +
                   " records][" + std::to_string(sh) + " shells]";

@@ -404,6 +404,8 @@ TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
       {"edges0", "/particles/all/box/edges", {}, {0}, "must hold the box side"},
       {"cpp0", "/particles/all/position/cpp", {}, {0}, "/particles/all/position/cpp must hold one value per snapshot"},
       {"posnan", "/particles/all/position/value", pos_nan, {S, N, 3}, "particle 0 has a position or velocity that is not finite"},
+      {"mzero", "/particles/all/mass", std::vector<double>(N, 0.0), {N}, "mass[0] = 0"},
+      {"shells", "/observables/modes/shells/value", {nan, 2.0}, {2}, "/observables/modes/shells/value must hold integers"},
       {"modes", "/observables/modes/E_perp/value", std::vector<double>(6, 1.0), {3, 2}, "/observables/modes: the E_perp, E_par and E_density series must be"},
   };
   for (const auto& c : cases) {
