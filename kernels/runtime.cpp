@@ -47,18 +47,18 @@ Runtime::Runtime(int& argc, char** argv) {
   // given explicitly are checked here; a machine with more hardware threads than that, and
   // no count given, runs on kMaxHostThreads.
   std::vector<char*> args(argv, argv + argc);
-  bool given = false;
+  [[maybe_unused]] bool given = false;  // (read only with an OpenMP backend)
   for (int i = 1; i < argc; ++i)
     if (const char* v = thread_flag_value(argv[i])) {
       parse_threads(std::string(argv[i]).substr(0, std::string(argv[i]).find('=')), v);
       given = true;
     }
-  if (const char* v = std::getenv("KOKKOS_NUM_THREADS")) {
+  if (const char* v = std::getenv("KOKKOS_NUM_THREADS"); v && *v) {
     parse_threads("KOKKOS_NUM_THREADS", v);
     given = true;
   }
-  static std::string cap = "--kokkos-threads=" + std::to_string(kMaxHostThreads);
 #if defined(KOKKOS_ENABLE_OPENMP)
+  static std::string cap = "--kokkos-threads=" + std::to_string(kMaxHostThreads);
   if (!given) {
     const char* v = std::getenv("OMP_NUM_THREADS");
     if (v && *v) {  // (set but empty: the OpenMP runtime ignores it too)
