@@ -318,6 +318,23 @@ TEST(CliRun, InterruptWritesTheOutputSoFar) {
   EXPECT_EQ(s.status, 0) << s.out;
 }
 
+// An output file that cannot be written to the end (here a file-size limit, `ulimit -f 64` with
+// SIGXFSZ ignored, so that writes fail with EFBIG as on a full disk with ENOSPC) stops the run with
+// an error naming the file, the group and the system's reason (status 3). Before, the failed
+// write left HDF5 objects open and HDF5's clean-up at exit crashed with SIGSEGV after the message
+// (reproduced on a 64 KB tmpfs: "No space left on device", then status 139).
+TEST(CliRun, OutputThatCannotBeWrittenIsAnErrorNotACrash) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_fsize.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("fsize", kRunScene) + " --quiet --set box.N=2000 --set run.cpp=30 --out " + h5,
+                     true, "bash -c 'trap \"\" XFSZ; ulimit -f 64; exec \"$0\" \"$@\"' ");
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("HDF5: cannot write dataset"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(h5 + ":/"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(File too large); the output file is incomplete"), std::string::npos) << r.out;
+  std::remove(h5.c_str());
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;
