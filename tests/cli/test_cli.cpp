@@ -335,6 +335,27 @@ TEST(CliRun, OutputThatCannotBeWrittenIsAnErrorNotACrash) {
   std::remove(h5.c_str());
 }
 
+// One request to stop can arrive twice (coreutils' timeout, as in the test above, signals the
+// process and then its process group; batch systems may signal a job step and its processes).
+// A second SIGINT 50 ms after the first, while the run writes its output (snapshots every 5 cpp:
+// ~0.2 s of writing here), is the same request: the run still ends with its message and a
+// readable file. Before, the handler was one-shot (SA_RESETHAND) and the copy killed the process
+// mid-write whenever it came after the first had been handled (the test above failed so in a
+// loaded CI run: status 130, no message, no readable file).
+TEST(CliRun, DuplicateInterruptStillWritesTheOutput) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_interrupt2.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("run_int2", kRunScene) + " --out " + h5 +
+                         " --quiet --set run.cpp=100000 --set box.N=2000 --set output.snapshots_every_cpp=5",
+                     true, "bash -c '\"$0\" \"$@\" & p=$!; sleep 3; kill -INT $p; sleep 0.05; kill -INT $p; wait $p' ");
+  EXPECT_EQ(r.status, 130) << r.out;
+  EXPECT_NE(r.out.find("interrupted by SIGINT at "), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("(output written up to there)"), std::string::npos) << r.out;
+  const auto s = run("spectrum " + h5 + " --json");
+  EXPECT_EQ(s.status, 0) << s.out;
+  std::remove(h5.c_str());
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;

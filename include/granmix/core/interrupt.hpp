@@ -6,8 +6,9 @@
 /// signal, and the CLI writes the output of what was simulated before it exits with 128 + signal.
 namespace granmix::core {
 
-/// Install the handlers (idempotent). The first signal sets the flag; the handler is then reset,
-/// so a second one ends the process at once.
+/// Install the handlers (idempotent). The first signal sets the flag; a second one within a second
+/// of it is taken for a copy of the same request and ignored (coreutils' timeout sends SIGINT to
+/// the process and to its process group); a later one ends the process at once.
 void catch_interrupts();
 /// The signal that asked the runs to stop (SIGINT or SIGTERM), 0 when none did.
 int interrupted();
