@@ -5,6 +5,10 @@
 #include <algorithm>
 #include <cerrno>
 #include <cstring>
+#include <iomanip>
+#include <sstream>
+
+#include <unistd.h>
 
 #include "granmix/core/error.hpp"
 #include "granmix/version.hpp"
@@ -258,8 +262,20 @@ std::vector<double> h5_read_doubles(const std::string& path, const std::string& 
   const int rank = H5Sget_simple_extent_ndims(space);
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank > 0 ? rank : 0));
   if (rank > 0) H5Sget_simple_extent_dims(space, dims.data(), nullptr);
-  std::size_t total = 1;
-  for (auto d : dims) total *= d;
+  // the values' memory checked against the machine's before it is asked for: a file can declare
+  // a dataset far larger than itself (chunks never written read as fill values), and a [1e6][1e6][3]
+  // one ended in "internal error: std::bad_alloc"
+  double count = 1.0;
+  for (auto d : dims) count *= static_cast<double>(d);
+  const double physical = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
+  if (physical > 0 && 8.0 * count > 0.5 * physical)
+  {
+    std::ostringstream m;
+    m << std::setprecision(3) << path << ": dataset " << dataset << " holds " << count << " values ("
+      << 8.0 * count / 1073741824.0 << " GiB as doubles), more than half of this machine's memory";
+    throw core::InputError(m.str());
+  }
+  const auto total = static_cast<std::size_t>(count);
   std::vector<double> out(total);
   // (a string or compound dataset cannot be converted: an error, not a vector of zeros)
   if (total > 0 && H5Dread(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0)

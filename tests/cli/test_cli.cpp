@@ -380,14 +380,20 @@ TEST(CliRun, HdfOutputReadsBackAndSpectrumJudgesIt) {
 
 namespace {
 /// Copy of `src` at `dst` with `dataset` replaced by doubles of the given shape (HDF5 C API).
+/// With values empty and `chunk` given, the dataset is chunked and never written: a file of a few
+/// KB that declares a dataset of any size.
 void write_variant(const std::string& src, const std::string& dst, const std::string& dataset,
-                   const std::vector<double>& values, const std::vector<hsize_t>& shape) {
+                   const std::vector<double>& values, const std::vector<hsize_t>& shape,
+                   const std::vector<hsize_t>& chunk = {}) {
   std::filesystem::copy_file(src, dst, std::filesystem::copy_options::overwrite_existing);
   const hid_t f = H5Fopen(dst.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
   ASSERT_GE(f, 0);
   ASSERT_GE(H5Ldelete(f, dataset.c_str(), H5P_DEFAULT), 0) << dataset;
   const hid_t sp = H5Screate_simple(static_cast<int>(shape.size()), shape.data(), nullptr);
-  const hid_t d = H5Dcreate2(f, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+  const hid_t dcpl = H5Pcreate(H5P_DATASET_CREATE);
+  if (!chunk.empty()) H5Pset_chunk(dcpl, static_cast<int>(chunk.size()), chunk.data());
+  const hid_t d = H5Dcreate2(f, dataset.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, dcpl, H5P_DEFAULT);
+  H5Pclose(dcpl);
   ASSERT_GE(d, 0);
   if (!values.empty()) H5Dwrite(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data());
   H5Dclose(d);
@@ -431,6 +437,7 @@ TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
     std::vector<double> values;
     std::vector<hsize_t> shape;
     std::string expect;
+    std::vector<hsize_t> chunk = {};
   } cases[] = {
       {"s0", "/particles/all/position/value", {}, {0, N, 3}, "holds no snapshot"},
       {"sneg", "/particles/all/species", species_neg, {N}, "/particles/all/species[0] = -1, need an integer in [0, 255]"},
@@ -444,11 +451,13 @@ TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
       {"posnan", "/particles/all/position/value", pos_nan, {S, N, 3}, "particle 0 has a position or velocity that is not finite"},
       {"mzero", "/particles/all/mass", std::vector<double>(N, 0.0), {N}, "mass[0] = 0"},
       {"shells", "/observables/modes/shells/value", {nan, 2.0}, {2}, "/observables/modes/shells/value must hold integers"},
+      // declared [1e6][1e6][3] in a few KB: "internal error: std::bad_alloc" before
+      {"huge", "/particles/all/position/value", {}, {1000000, 1000000, 3}, "holds 3e+12 values", {1, 1000, 3}},
       {"modes", "/observables/modes/E_perp/value", std::vector<double>(6, 1.0), {3, 2}, "/observables/modes: the E_perp, E_par and E_density series must be"},
   };
   for (const auto& c : cases) {
     const std::string f = dir + "tests_cli_spec_" + c.name + ".h5";
-    write_variant(h5, f, c.dataset, c.values, c.shape);
+    write_variant(h5, f, c.dataset, c.values, c.shape, c.chunk);
     const auto s = run("spectrum " + f);
     EXPECT_EQ(s.status, 2) << c.name << "\n" << s.out;
     EXPECT_NE(s.out.find(c.expect), std::string::npos) << c.name << "\n" << s.out;
