@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
 #include <limits>
 #include <numeric>
 #include <sstream>
@@ -130,9 +131,15 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
   m.validate();
   const int s = m.species();
   if (static_cast<int>(box.N_i.size()) != s) throw InputError("initial state: box.N_i does not match the mixture");
-  if (!(box.phi_realised <= kPhiMaxInitial))
-    throw InputError("initial state: phi = " + num(box.phi_realised) + " is outside the allowed range (0, " +
-                     num(kPhiMaxInitial) + "]");
+  // (a relative 1e-12 for round-off: mixture.phi = 0.55 is realised as 0.55000000000000004, and
+  // was refused as "phi = 0.55 is outside the allowed range (0, 0.55]")
+  if (!(box.phi_realised <= kPhiMaxInitial * (1.0 + 1e-12))) {
+    std::ostringstream msg;
+    msg << std::setprecision(12) << "initial state: mixture.phi = " << m.phi
+        << " (realised with integer particle numbers: " << box.phi_realised
+        << ") is outside the range the initial-state generator reaches, (0, " << kPhiMaxInitial << "]";
+    throw InputError(msg.str());
+  }
   const double L = box.L;
   const double smax = *std::max_element(m.diameter.begin(), m.diameter.end());
   if (!(L > 2.0 * smax))

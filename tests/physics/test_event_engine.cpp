@@ -117,6 +117,25 @@ TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
   }
 }
 
+// The generator's documented limit, phi = 0.55, is reached: mixture.phi = 0.55 is realised as
+// 0.55000000000000027 here (the box side from a cube root), which was refused as "phi = 0.55 is
+// outside the allowed range (0, 0.55]"; the check now allows a relative 1e-12 for round-off. A
+// phi above the limit is still refused, naming mixture.phi.
+TEST(InitialState, ReachesItsLimitPhiOfPoint55) {
+  const auto m = Mixture::binary(0.1, 4.0, 1.0, 0.55, 1, 1, 1);
+  const BoxCount box = granmix::core::box_for_count(m, 200);
+  const auto s = granmix::core::make_initial_state(m, box, 5);
+  ASSERT_EQ(s.size(), 200u);
+  EXPECT_GE(min_gap_over_sigma_brute(s), -1e-12);  // as above: brute-force sqrt round-off
+  const auto over = Mixture::binary(0.1, 4.0, 1.0, 0.56, 1, 1, 1);
+  try {
+    granmix::core::make_initial_state(over, granmix::core::box_for_count(over, 200), 5);
+    ADD_FAILURE() << "phi = 0.56 accepted";
+  } catch (const granmix::core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("mixture.phi = 0.56"), std::string::npos) << e.what();
+  }
+}
+
 TEST(InitialState, DiluteBoxDoesNotAskForACellPerSigma) {
   // phi = 1e-9, N = 200: L = 4700 sigma. The insertion grid used to take cells one diameter wide,
   // 1e11 of them (std::bad_alloc, "internal error"); it now has at most ~4 per particle.
