@@ -122,6 +122,13 @@ BoxCount split(const Mixture& m, double L, std::int64_t N) {
   }
   std::stable_sort(rem.begin(), rem.end(), [](auto& a, auto& c) { return a.first > c.first; });
   for (std::size_t k = 0; assigned < N; ++k, ++assigned) b.N_i[rem[k % rem.size()].second] += 1;
+  // a species with no particle makes no mixture (mixture.x1 = 1e-4 at box.N = 200 went on to the
+  // theory of the realised composition and ended in "internal error: enskog: fraction[0] = 0")
+  for (int i = 0; i < s; ++i)
+    if (b.N_i[i] == 0)
+      throw InputError("species " + std::to_string(i + 1) + " (fraction " + fmt(m.fraction[i]) + ", mixture.x1 or mixture.fractions) gets no particle of the box's N = " +
+                       std::to_string(N) + " (largest-remainder rounding): raise box.N (or the box) to at least " +
+                       fmt(std::ceil(1.0 / m.fraction[i])) + " particles, or the fraction");
   double vol = 0.0;
   for (int i = 0; i < s; ++i) vol += static_cast<double>(b.N_i[i]) * kPi / 6.0 * std::pow(m.diameter[i], 3);
   b.phi_realised = vol / (L * L * L);

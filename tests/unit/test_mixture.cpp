@@ -69,6 +69,22 @@ TEST(Mixture, BoxForCountLargestRemainder) {
   EXPECT_NEAR(b.L, L, kTight * L);
 }
 
+// A species that rounds to no particle is refused, naming it and the smallest box.N that holds
+// one (x1 = 1e-4 at N = 200 went on to the theory of the realised composition and ended in
+// "internal error: enskog: fraction[0] = 0"); at that N it gets exactly one.
+TEST(Mixture, BoxWithoutASpeciesIsRefused) {
+  const Mixture m = Mixture::binary(1e-4, 4.0, 1.0, 0.2, 0.8, 0.8, 0.8);
+  try {
+    granmix::core::box_for_count(m, 200);
+    ADD_FAILURE() << "a box without species 1 accepted";
+  } catch (const granmix::core::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("species 1 (fraction 0.0001"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("at least 10000 particles"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(granmix::core::box_for_side(m, 5.0), granmix::core::InputError);
+  EXPECT_EQ(granmix::core::box_for_count(m, 10000).N_i[0], 1);
+}
+
 TEST(Mixture, ValidationNamesTheField) {
   auto msg = [](auto f) {
     try {
