@@ -53,7 +53,7 @@ struct MaybeKokkos {
 core::Scene load(const RunArgs& a) {
   std::vector<std::string> sets = a.sets;
   if (!a.engine.empty()) sets.push_back("engine.kind=" + a.engine);
-  if (!a.out.empty()) sets.push_back("output.file=\"" + a.out + "\"");
+  if (!a.out.empty()) sets.push_back("output.file=" + io::toml_quote(a.out));
   if (a.replicates) sets.push_back("run.replicates=" + std::to_string(*a.replicates));
   if (a.threads) sets.push_back("run.threads=" + std::to_string(*a.threads));
   return io::load_scene(a.scene, sets);

@@ -1,6 +1,7 @@
 #include "granmix/io/scene.hpp"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -450,6 +451,27 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
   return sc;
 }
 
+std::string toml_quote(const std::string& v) {
+  // (before, only '"' and '\' were escaped here, and the CLI's --out wrapped the name in quotes
+  // unescaped: --out 'we"ird.h5' wrote a file named "we"ird.h5" with the quotes, and a newline
+  // in a name made the resolved scene stored in the output unreadable TOML)
+  std::string t = "\"";
+  for (char c : v) {
+    const auto u = static_cast<unsigned char>(c);
+    if (c == '"' || c == '\\') {
+      t += '\\';
+      t += c;
+    } else if (u < 0x20 || u == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\u%04x", u);
+      t += buf;
+    } else {
+      t += c;
+    }
+  }
+  return t + "\"";
+}
+
 core::Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
   // a folder opens as an empty stream on Linux: it would read as an empty scene and fail on
   // the first required key instead of saying what is wrong
@@ -477,14 +499,7 @@ std::string scene_to_toml(const core::Scene& sc) {
     for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + num(v[i]);
     return t + "]";
   };
-  auto str = [](const std::string& v) {
-    std::string t = "\"";
-    for (char c : v) {
-      if (c == '"' || c == '\\') t += '\\';
-      t += c;
-    }
-    return t + "\"";
-  };
+  auto str = [](const std::string& v) { return toml_quote(v); };
   o << "# granmix resolved scene (defaults and overrides applied)\n";
   o << "[mixture]\n";
   o << "masses = " << arr(m.mass) << "\n";

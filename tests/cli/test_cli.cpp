@@ -356,6 +356,26 @@ TEST(CliRun, DuplicateInterruptStillWritesTheOutput) {
   std::remove(h5.c_str());
 }
 
+// --out takes any file name: a quote, a backslash and a newline in it are written as given (the
+// name was wrapped in TOML quotes unescaped, so --out 'a"b.h5' wrote a file named "a"b.h5" with the
+// quotes), and the resolved scene stored in the file stays valid TOML (the detector's verdict of
+// `granmix spectrum` reads it back: its keys are present only when it parsed).
+TEST(CliRun, OutputNamesAreTakenAsGiven) {
+  for (const std::string name : {"tests_cli_we\"ird.h5", "tests_cli_back\\slash.h5", "tests_cli_new\nline.h5"}) {
+    const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/" + name;
+    std::remove(h5.c_str());
+    std::string quoted = "'";  // a shell word for the name (no single quote in these names)
+    quoted += h5 + "'";
+    const auto r = run("run " + write_scene("names", kRunScene) + " --quiet --set run.cpp=12 --out " + quoted);
+    ASSERT_EQ(r.status, 0) << r.out;
+    EXPECT_TRUE(std::filesystem::exists(h5)) << "no file named " << h5;
+    const auto s = run("spectrum " + quoted + " --json");
+    EXPECT_EQ(s.status, 0) << s.out;
+    EXPECT_TRUE(has_key(s.out, "vortex_unstable")) << name << "\n" << s.out;
+    std::remove(h5.c_str());
+  }
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;
