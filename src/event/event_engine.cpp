@@ -67,8 +67,14 @@ constexpr double kTwoEntriesMaxFill = 0.55;
 /// 2000, 1.025x at 256 with size ratio 3, 0.996x at 2000 with size ratio 3 (an A/A run there:
 /// 0.991x), 1.008x at 4000; but 0.961x at 8000, where the arrays pass 1 MB.
 constexpr std::int32_t kPrefetchNextMinN = 4096;
-/// advance_to_cpp() checks for an interrupt every this many collisions (~1 s at 10^6 per second).
-constexpr std::uint64_t kInterruptCheckCollisions = std::uint64_t{1} << 20;
+/// advance_to_cpp() checks for an interrupt every this many events (~1 s at 2-3e6 events per
+/// second), in the reference mode every kInterruptCheckPairs / N events (each event there
+/// predicts against all N particles). Counted in events, not collisions: a dilute gas takes up to
+/// kMaxEventsPerCollision events per collision, and the reference mode at N = 1e5 ~1e5 pair times
+/// per event, and with a check every 2^20 collisions both ignored SIGINT/SIGTERM for minutes (a
+/// reference run at N = 1e5 for 10 minutes until a second SIGTERM ended it).
+constexpr std::uint64_t kInterruptCheckEvents = std::uint64_t{1} << 21;
+constexpr double kInterruptCheckPairs = 4194304.0;  // 2^22 pair searches (27 images each: ~0.5 s)
 /// Rescale when the peculiar kinetic energy falls below this fraction of its target (velocities
 /// then shrink by at most 4x between rescales: no precision is lost, times only stretch).
 constexpr double kRescaleBelow = 1.0 / 16.0;
@@ -351,7 +357,12 @@ class EventEngine::Impl {
     const double g = min_gap_over_sigma();
     if (g < -1e-9)
       throw core::InputError("event engine: the initial state overlaps (smallest gap " + num(g) + " sigma_ij)");
-    for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
+    check_events_ = reference_ ? static_cast<std::uint64_t>(std::max(64.0, kInterruptCheckPairs / N_)) : kInterruptCheckEvents;
+    for (std::int32_t i = 0; i < N_; ++i) {
+      predict_collision(i);
+      // the reference mode's first predictions are N^2 pair times (1e10 at N = 1e5)
+      if (reference_ && (i & 1023) == 1023 && core::interrupted()) core::throw_interrupted(0.0);
+    }
     requeue_all();
   }
 
@@ -1375,13 +1386,18 @@ class EventEngine::Impl {
       if (ncoll_ >= next_resort_) resort();
     }
   }
-  /// In chunks of kInterruptCheckCollisions, between which a SIGINT/SIGTERM stops the run
-  /// (core/interrupt.hpp): the same events as one call, outside the event loop.
+  /// In chunks of check_events_ events, between which a SIGINT/SIGTERM stops the run
+  /// (core/interrupt.hpp): the same events as one call of advance_collisions(), the check outside
+  /// the event loop.
   void advance_to_cpp(double cpp) {
     const double target = std::ceil(cpp * 0.5 * N_ - 1e-9);
     while (target > static_cast<double>(ncoll_)) {
-      const std::uint64_t left = static_cast<std::uint64_t>(target) - ncoll_;
-      advance_collisions(std::min(left, kInterruptCheckCollisions));
+      const auto to = static_cast<std::uint64_t>(target);
+      const std::uint64_t until = events_ + check_events_;
+      while (ncoll_ < to && events_ < until) {
+        step();
+        if (ncoll_ >= next_resort_) resort();
+      }
       if (target > static_cast<double>(ncoll_) && core::interrupted())
         core::throw_interrupted(2.0 * static_cast<double>(ncoll_) / N_, force_elastic_);
     }
@@ -1564,6 +1580,7 @@ class EventEngine::Impl {
   std::vector<std::uint64_t> pair_coll_;
   double virial_ = 0;
   std::uint64_t stall_window_ = 0, stall_events_ = 0;
+  std::uint64_t check_events_ = kInterruptCheckEvents;  ///< events between interrupt checks (advance_to_cpp())
   double stall_time_ = 0;
   bool log_on_ = false;
   std::vector<CollisionRecord> log_;

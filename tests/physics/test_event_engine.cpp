@@ -567,7 +567,7 @@ TEST(Driver, InterruptKeepsWhatWasSimulated) {
   granmix::core::request_interrupt(0);
 }
 
-/// The event engine itself checks every 2^20 collisions (a record interval of a large box can
+/// The event engine itself checks every 2^21 events (a record interval of a large box can
 /// hold many more), so an interrupt during one long advance stops it at the next check; the
 /// events are the same as in one call (the chunks only split the loop).
 TEST(Driver, EventEngineChecksForInterruptsWhileItAdvances) {
@@ -576,13 +576,15 @@ TEST(Driver, EventEngineChecksForInterruptsWhileItAdvances) {
   EventEngine e(sc, box, 5);
   granmix::core::request_interrupt(SIGINT);
   try {
-    e.advance_to_cpp(1100.0);  // 1.1e6 collisions: one check on the way
+    e.advance_to_cpp(1100.0);  // 1.1e6 collisions, ~2.5e6 events: one check on the way, at 2^21 events
     ADD_FAILURE() << "no stop";
   } catch (const granmix::core::RunError& err) {
-    EXPECT_NE(std::string(err.what()).find("interrupted by SIGINT at 1048.58 cpp"), std::string::npos) << err.what();
+    const std::string at = "interrupted by SIGINT at " + std::to_string(2.0 * static_cast<double>(e.collisions()) / 2000).substr(0, 4);
+    EXPECT_NE(std::string(err.what()).find(at), std::string::npos) << err.what() << " (expected " << at << ")";
   }
   granmix::core::request_interrupt(0);
-  EXPECT_EQ(e.collisions(), std::uint64_t{1} << 20);
+  EXPECT_EQ(e.events(), std::uint64_t{1} << 21);
+  EXPECT_LT(e.collisions(), std::uint64_t{1100} * 1000);
   // going on from there gives the same state as one uninterrupted advance
   e.advance_to_cpp(1100.0);
   EventEngine f(sc, box, 5);
@@ -592,10 +594,35 @@ TEST(Driver, EventEngineChecksForInterruptsWhileItAdvances) {
   EXPECT_EQ(e.kinetic_energy(), f.kinetic_energy());
 }
 
+// The check counts events, not collisions: a dilute gas (phi = 1e-7, N = 20: ~1e4 crossings per
+// collision) and the reference mode (N = 2000: each event predicts against all 2000, so it checks
+// every 2^22 / 2000 = 2097 events) stop within one check's worth of work. With a check every
+// 2^20 collisions, a reference run at N = 1e5 ignored SIGTERM for 10 minutes, and a dilute gas at
+// phi = 1e-10 for its whole run (2.2e6 events per collision).
+TEST(Driver, EventEngineChecksForInterruptsByWorkNotCollisions) {
+  struct Case {
+    double phi;
+    std::int64_t N;
+    bool reference;
+    std::uint64_t events;
+  } cases[] = {{1e-7, 20, false, std::uint64_t{1} << 21}, {0.2, 2000, true, 4194304 / 2000}};
+  for (const auto& c : cases) {
+    auto sc = scene_for(Mixture::binary(0.5, 2.0, 1.0, c.phi, 1, 1, 1));
+    sc.engine.reference = c.reference;
+    const BoxCount box = granmix::core::box_for_count(sc.mixture, c.N);
+    EventEngine e(sc, box, 5);
+    granmix::core::request_interrupt(SIGINT);
+    EXPECT_THROW(e.advance_to_cpp(1e6), granmix::core::RunError);
+    granmix::core::request_interrupt(0);
+    EXPECT_EQ(e.events(), c.events) << "phi " << c.phi << (c.reference ? " reference" : "");
+    EXPECT_LT(e.collisions(), std::uint64_t{500} * static_cast<std::uint64_t>(c.N)) << "phi " << c.phi;
+  }
+}
+
 /// An interrupt inside an advance (here one sample interval of 5e6 collisions; the engine checks
-/// every 2^20) ends the run where the engine stopped, and that state is recorded: the series ends
+/// every 2^21 events) ends the run where the engine stopped, and that state is recorded: the series ends
 /// at the stop, past the last scheduled sample. (Another thread sets the flag, as the handler
-/// would, 0.3 s into the run: the replicate has started, and 2^20 collisions take longer.)
+/// would, 0.3 s into the run: the replicate has started, and 2^21 events take longer.)
 TEST(Driver, InterruptInsideAnAdvanceRecordsTheStateThere) {
   auto sc = scene_for(Mixture::monodisperse(0.1, 0.9));
   sc.run.cpp = 20000;
@@ -618,13 +645,12 @@ TEST(Driver, InterruptInsideAnAdvanceRecordsTheStateThere) {
   const double stop = run.series.back().cpp;
   EXPECT_GT(stop, 0.0);
   EXPECT_LT(stop, 5000.0);  // before the first scheduled sample
-  // at a multiple of 2^20 collisions (the engine's checks): 2 x k 2^20 / 2000 cpp
-  const double k = stop * 1000.0 / 1048576.0;
-  EXPECT_NEAR(k, std::round(k), 1e-9) << stop;
+  // at a multiple of 2^21 events (the engine's checks)
+  EXPECT_EQ(run.series.back().events % (std::uint64_t{1} << 21), 0u) << run.series.back().events;
 }
 
 /// An interrupt during the event engine's elastic equilibration (in its constructor; checked every
-/// 2^20 collisions) ends the run with its message and no record, like a stop in the sampling loop.
+/// 2^21 events) ends the run with its message and no record, like a stop in the sampling loop.
 TEST(Driver, InterruptDuringTheEquilibrationEndsTheRun) {
   auto sc = scene_for(Mixture::monodisperse(0.1, 0.9));
   sc.run.cpp = 10;
@@ -635,7 +661,10 @@ TEST(Driver, InterruptDuringTheEquilibrationEndsTheRun) {
   granmix::core::request_interrupt(SIGTERM);
   const auto r = granmix::engine::run_one(sc, box, 1, 0, opt);
   granmix::core::request_interrupt(0);
-  EXPECT_EQ(r.error, "interrupted by SIGTERM at 1048.58 cpp of the elastic equilibration");
+  // stopped at the first check, 2^21 events (~9e5 collisions) into the 1.1e6 collisions
+  EXPECT_EQ(r.error.rfind("interrupted by SIGTERM at ", 0), 0u) << r.error;
+  EXPECT_NE(r.error.find(" cpp of the elastic equilibration"), std::string::npos) << r.error;
+  EXPECT_LT(std::atof(r.error.c_str() + std::string("interrupted by SIGTERM at ").size()), 1100.0) << r.error;
   EXPECT_TRUE(r.series.empty());
   EXPECT_FALSE(std::isfinite(r.summary.cooling_rate_per_cpp));
 }
