@@ -1379,25 +1379,20 @@ class EventEngine::Impl {
     stall_time_ = now_;
   }
 
-  void advance_collisions(std::uint64_t n) {
-    const std::uint64_t target = ncoll_ + n;
-    while (ncoll_ < target) {
+  void advance_collisions(std::uint64_t n) { run_until(ncoll_ + n, std::numeric_limits<std::uint64_t>::max()); }
+  /// The event loop: events until `collisions` collisions or `events` events, whichever first.
+  void run_until(std::uint64_t collisions, std::uint64_t events) {
+    while (ncoll_ < collisions && events_ < events) {
       step();
       if (ncoll_ >= next_resort_) resort();
     }
   }
   /// In chunks of check_events_ events, between which a SIGINT/SIGTERM stops the run
-  /// (core/interrupt.hpp): the same events as one call of advance_collisions(), the check outside
-  /// the event loop.
+  /// (core/interrupt.hpp): the same events as one run_until(), the check outside the event loop.
   void advance_to_cpp(double cpp) {
     const double target = std::ceil(cpp * 0.5 * N_ - 1e-9);
     while (target > static_cast<double>(ncoll_)) {
-      const auto to = static_cast<std::uint64_t>(target);
-      const std::uint64_t until = events_ + check_events_;
-      while (ncoll_ < to && events_ < until) {
-        step();
-        if (ncoll_ >= next_resort_) resort();
-      }
+      run_until(static_cast<std::uint64_t>(target), events_ + check_events_);
       if (target > static_cast<double>(ncoll_) && core::interrupted())
         core::throw_interrupted(2.0 * static_cast<double>(ncoll_) / N_, force_elastic_);
     }

@@ -252,12 +252,27 @@ void H5Writer::snapshots(const std::vector<core::Snapshot>& snaps) {
   flush(f);
 }
 
-std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset, std::vector<std::size_t>* shape) {
+namespace {
+hid_t open_for_reading(const std::string& path) {
   start_hdf5();
-  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
-  Handle ds(H5Dopen2(f, dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!ds.ok()) throw core::InputError(path + " has no dataset " + dataset);
+  return H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+}
+
+/// A dataset of a file opened for reading (the file stays open while `ds` is).
+struct OpenDataset {
+  Handle f, ds;
+  OpenDataset(const std::string& path, const std::string& dataset)
+      : f(open_for_reading(path), H5Fclose),
+        ds(f.ok() ? H5Dopen2(f, dataset.c_str(), H5P_DEFAULT) : -1, H5Dclose) {
+    if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
+    if (!ds.ok()) throw core::InputError(path + " has no dataset " + dataset);
+  }
+};
+}  // namespace
+
+std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset, std::vector<std::size_t>* shape) {
+  const OpenDataset d(path, dataset);
+  const hid_t ds = d.ds;
   Handle space(H5Dget_space(ds), H5Sclose);
   const int rank = H5Sget_simple_extent_ndims(space);
   std::vector<hsize_t> dims(static_cast<std::size_t>(rank > 0 ? rank : 0));
@@ -268,8 +283,7 @@ std::vector<double> h5_read_doubles(const std::string& path, const std::string& 
   double count = 1.0;
   for (auto d : dims) count *= static_cast<double>(d);
   const double physical = static_cast<double>(sysconf(_SC_PHYS_PAGES)) * static_cast<double>(sysconf(_SC_PAGESIZE));
-  if (physical > 0 && 8.0 * count > 0.5 * physical)
-  {
+  if (physical > 0 && 8.0 * count > 0.5 * physical) {
     std::ostringstream m;
     m << std::setprecision(3) << path << ": dataset " << dataset << " holds " << count << " values ("
       << 8.0 * count / 1073741824.0 << " GiB as doubles), more than half of this machine's memory";
@@ -285,11 +299,8 @@ std::vector<double> h5_read_doubles(const std::string& path, const std::string& 
 }
 
 std::string h5_read_string(const std::string& path, const std::string& dataset) {
-  start_hdf5();
-  Handle f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
-  Handle ds(H5Dopen2(f, dataset.c_str(), H5P_DEFAULT), H5Dclose);
-  if (!ds.ok()) throw core::InputError(path + " has no dataset " + dataset);
+  const OpenDataset d(path, dataset);
+  const hid_t ds = d.ds;
   Handle type(H5Dget_type(ds), H5Tclose);
   Handle space(H5Dget_space(ds), H5Sclose);
   if (H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) > 0 || H5Sget_simple_extent_npoints(space) != 1)

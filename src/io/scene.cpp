@@ -1,7 +1,6 @@
 #include "granmix/io/scene.hpp"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -11,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "granmix/core/error.hpp"
+#include "granmix/io/json.hpp"
 
 namespace granmix::io {
 
@@ -452,24 +452,10 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
 }
 
 std::string toml_quote(const std::string& v) {
-  // (before, only '"' and '\' were escaped here, and the CLI's --out wrapped the name in quotes
-  // unescaped: --out 'we"ird.h5' wrote a file named "we"ird.h5" with the quotes, and a newline
-  // in a name made the resolved scene stored in the output unreadable TOML)
-  std::string t = "\"";
-  for (char c : v) {
-    const auto u = static_cast<unsigned char>(c);
-    if (c == '"' || c == '\\') {
-      t += '\\';
-      t += c;
-    } else if (u < 0x20 || u == 0x7f) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", u);
-      t += buf;
-    } else {
-      t += c;
-    }
-  }
-  return t + "\"";
+  // JSON's escapes are TOML's (before, scene_to_toml escaped only '"' and '\\', and the CLI's --out
+  // wrapped the name in quotes unescaped: --out 'we"ird.h5' wrote a file named "we"ird.h5" with the
+  // quotes, and a newline in a name made the resolved scene stored in the output unreadable TOML)
+  return JsonObject::quote(v);
 }
 
 core::Scene load_scene(const std::string& path, const std::vector<std::string>& overrides) {
@@ -499,7 +485,6 @@ std::string scene_to_toml(const core::Scene& sc) {
     for (std::size_t i = 0; i < v.size(); ++i) t += (i ? ", " : "") + num(v[i]);
     return t + "]";
   };
-  auto str = [](const std::string& v) { return toml_quote(v); };
   o << "# granmix resolved scene (defaults and overrides applied)\n";
   o << "[mixture]\n";
   o << "masses = " << arr(m.mass) << "\n";
@@ -516,8 +501,8 @@ std::string scene_to_toml(const core::Scene& sc) {
   if (sc.box.N) o << "N = " << *sc.box.N << "\n";
   if (sc.box.L_over_L_vortex) o << "L_over_L_vortex = " << num(*sc.box.L_over_L_vortex) << "\n";
   const auto& e = sc.engine;
-  o << "\n[engine]\nkind = " << str(e.kind) << "\ntc = " << num(e.tc) << "\nreference = " << (e.reference ? "true" : "false")
-    << "\nsimd = " << str(e.simd) << "\noverlap = " << num(e.overlap) << "\nsteps_per_contact = " << e.steps_per_contact << "\nskin = " << num(e.skin)
+  o << "\n[engine]\nkind = " << toml_quote(e.kind) << "\ntc = " << num(e.tc) << "\nreference = " << (e.reference ? "true" : "false")
+    << "\nsimd = " << toml_quote(e.simd) << "\noverlap = " << num(e.overlap) << "\nsteps_per_contact = " << e.steps_per_contact << "\nskin = " << num(e.skin)
     << "\noverlap_limit = " << num(e.overlap_limit) << "\n";
   const auto& r = sc.run;
   o << "\n[run]\ncpp = " << num(r.cpp) << "\nseed = " << r.seed << "\nrescale = " << (r.rescale ? "true" : "false")
@@ -527,7 +512,7 @@ std::string scene_to_toml(const core::Scene& sc) {
   o << "\n[analysis]\nvortex = " << (a.vortex ? "true" : "false") << "\nmodes_every_cpp = " << num(a.modes_every_cpp)
     << "\nshells = " << a.shells << "\ndominance = " << num(a.dominance) << "\nwindow_cpp = " << num(a.window_cpp)
     << "\nlow_n2 = " << a.low_n2 << "\ngrowth_sigma = " << num(a.growth_sigma) << "\n";
-  o << "\n[output]\nfile = " << str(sc.output.file) << "\nsnapshots_every_cpp = " << num(sc.output.snapshots_every_cpp)
+  o << "\n[output]\nfile = " << toml_quote(sc.output.file) << "\nsnapshots_every_cpp = " << num(sc.output.snapshots_every_cpp)
     << "\n";
   return o.str();
 }

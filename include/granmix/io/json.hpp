@@ -4,6 +4,7 @@
 /// booleans, null, arrays of numbers). Non-finite numbers are written as null.
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <iomanip>
 #include <limits>
 #include <sstream>
@@ -65,6 +66,8 @@ class JsonObject {
   }
   std::string str() const { return out_ + (out_.empty() ? "{}" : "}"); }
 
+  /// `v` as a quoted string: '"', '\', newline and tab escaped, other control characters and
+  /// DEL as \uXXXX. The same escapes are valid in a TOML basic string (io::toml_quote()).
   static std::string quote(const std::string& v) {
     std::string t = "\"";
     for (char c : v) {
@@ -74,9 +77,9 @@ class JsonObject {
         case '\n': t += "\\n"; break;
         case '\t': t += "\\t"; break;
         default:
-          if (static_cast<unsigned char>(c) < 0x20) {
+          if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) {  // (TOML allows no raw DEL)
             char buf[8];
-            std::snprintf(buf, sizeof buf, "\\u%04x", c);
+            std::snprintf(buf, sizeof buf, "\\u%04x", static_cast<unsigned char>(c));
             t += buf;
           } else {
             t += c;

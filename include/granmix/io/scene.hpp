@@ -34,8 +34,8 @@ core::Scene scene_from_overrides(const std::vector<std::string>& overrides);
 /// (floating-point values are written with round-trip precision).
 std::string scene_to_toml(const core::Scene& scene);
 
-/// `v` as a TOML basic string, quotes included: '"' and '\' escaped, control characters as \uXXXX
-/// (so that any file name round-trips through a scene or a --set).
+/// `v` as a TOML basic string, quotes included (JsonObject::quote(): TOML shares JSON's escapes),
+/// so that any file name round-trips through a scene or a --set.
 std::string toml_quote(const std::string& v);
 
 /// Levenshtein distance (for did-you-mean suggestions).
