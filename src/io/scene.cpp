@@ -466,10 +466,16 @@ core::Scene load_scene(const std::string& path, const std::vector<std::string>& 
     throw InputError("scene file " + path + " is a folder, not a TOML file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("scene file " + path + " cannot be read (missing or not readable)");
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  // read at most 16 MiB (a scene is a few KB): /dev/zero given as the scene was read without
+  // end, its memory growing until the process was killed
+  constexpr std::size_t kMaxSceneBytes = std::size_t{16} << 20;
+  std::string text(kMaxSceneBytes + 1, '\0');
+  in.read(text.data(), static_cast<std::streamsize>(text.size()));
   if (in.bad()) throw InputError("scene file " + path + " cannot be read (read error)");
-  return parse_scene(ss.str(), path, overrides);
+  text.resize(static_cast<std::size_t>(in.gcount()));
+  if (text.size() > kMaxSceneBytes)
+    throw InputError("scene file " + path + " is larger than 16 MiB: not a scene (a scene file is a few KB of TOML)");
+  return parse_scene(text, path, overrides);
 }
 
 core::Scene scene_from_overrides(const std::vector<std::string>& overrides) {

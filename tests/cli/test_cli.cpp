@@ -155,6 +155,14 @@ TEST(Cli, SceneErrorsExit2WithMessage) {
   EXPECT_NE(bad.out.find(":3:"), std::string::npos) << bad.out;  // line 3 of the file
 }
 
+// A scene file is read up to 16 MiB: /dev/zero as the scene was read without end, its memory
+// growing until the process was killed (here coreutils' timeout would report 124).
+TEST(Cli, EndlessSceneFileIsRefused) {
+  const auto r = run("scene check /dev/zero", true, "timeout 60 ");
+  EXPECT_EQ(r.status, 2) << r.out;
+  EXPECT_NE(r.out.find("scene file /dev/zero is larger than 16 MiB"), std::string::npos) << r.out;
+}
+
 TEST(Cli, TheoryJsonKeys) {
   const auto r = run("theory --x1 0.1 --mass-ratio 4 --size-ratio 1 --phi 0.2 --alpha 0.8 --json");
   ASSERT_EQ(r.status, 0) << r.out;
