@@ -255,8 +255,9 @@ TEST(SoftCollision, NonCollidingGasStops) {
   EXPECT_NE(msg.find("does not collide"), std::string::npos) << msg;
 }
 
-// SIGINT/SIGTERM (the flag set as the handler sets it): the soft engine stops at its next check
-// (every 200 steps) with the signal named, not at the end of the advance.
+// SIGINT/SIGTERM (the flag set as the handler sets it): the soft engine stops after the step in
+// which it sees the flag, with the signal named, not at the end of the advance nor at its next
+// numerics check (every 200 steps: ~10 s at N = 1e7 on a CPU).
 TEST(SoftCollision, InterruptStopsTheAdvance) {
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
@@ -268,7 +269,7 @@ TEST(SoftCollision, InterruptStopsTheAdvance) {
   granmix::core::request_interrupt(0);
   EXPECT_EQ(msg.rfind("interrupted by SIGTERM at ", 0), 0u) << msg;
   EXPECT_LT(e.observe().cpp, 1.0);
-  EXPECT_LE(e.stats().steps, 400u);  // stopped at the first or second check
+  EXPECT_EQ(e.stats().steps, 1u);  // the flag was set before the advance: one step, then the stop
 }
 
 // A given initial state with a pair overlapping beyond the run's limit (engine.overlap_limit x

@@ -728,8 +728,16 @@ class SoftEngine final : public SoftEngineBase {
         const double need = (target - cpp) / rate;
         chunk = static_cast<std::uint64_t>(std::max(1.0, std::min(static_cast<double>(check_every_), 0.9 * need)));
       }
-      for (std::uint64_t s = 0; s < chunk; ++s) step();
-      since += chunk;
+      // The stop flag is read after every step (one relaxed load beside a step's kernel
+      // launches; it does not wait for the device): at N = 1e7 on a CPU a chunk of
+      // check_every_ steps takes ~10 s, too long to wait for Ctrl-C or a batch system's SIGTERM.
+      std::uint64_t done = 0;
+      while (done < chunk) {
+        step();
+        ++done;
+        if (core::interrupted()) break;
+      }
+      since += done;
       check();
       cpp = cpp_now();
       if (steps_ > start_steps) rate = (cpp - start_cpp) / static_cast<double>(steps_ - start_steps);
