@@ -274,10 +274,10 @@ int main(int argc, char** argv) {
     c->add_option("--set", ra.sets, "override a scene key: section.key=value (repeatable)");
     c->add_option("--engine", ra.engine, "event or soft (overrides engine.kind)");
     c->add_option("--out", ra.out, "HDF5 output file (overrides output.file)");
-    c->add_option_function<int>("--replicates", [&ra](const int& v) { ra.replicates = v; },
-                                "independent seeds run.seed, run.seed+1, ... (overrides run.replicates)");
-    c->add_option_function<int>("--threads", [&ra](const int& v) { ra.threads = v; },
-                                "threads for event-engine replicates (overrides run.threads; 0: all)");
+    c->add_option_function<std::string>("--replicates", [&ra](const std::string& v) { ra.replicates = v; },
+                                        "independent seeds run.seed, run.seed+1, ... (overrides run.replicates)");
+    c->add_option_function<std::string>("--threads", [&ra](const std::string& v) { ra.threads = v; },
+                                        "threads for event-engine replicates (overrides run.threads; 0: all)");
     c->add_flag("--json", ra.json, "print one JSON object");
     c->add_flag("--quiet", ra.quiet, "no progress line on stderr");
   };

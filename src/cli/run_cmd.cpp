@@ -1,8 +1,10 @@
 #include "run_cmd.hpp"
 
 #include <chrono>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <memory>
@@ -54,8 +56,21 @@ core::Scene load(const RunArgs& a) {
   std::vector<std::string> sets = a.sets;
   if (!a.engine.empty()) sets.push_back("engine.kind=" + a.engine);
   if (!a.out.empty()) sets.push_back("output.file=" + io::toml_quote(a.out));
-  if (a.replicates) sets.push_back("run.replicates=" + std::to_string(*a.replicates));
-  if (a.threads) sets.push_back("run.threads=" + std::to_string(*a.threads));
+  // an integer's digits go to the scene key, whose check names its allowed range
+  // (100000000000: "outside the allowed range [1, 100000]"); anything else is refused here
+  auto integer = [&sets](const std::optional<std::string>& v, const char* flag, const char* key) {
+    if (!v) return;
+    const std::string& t = *v;
+    const std::size_t digits = t.find_first_not_of("+-") == 1 || t.empty() ? 1 : 0;
+    if (t.size() <= digits || t.find_first_not_of("0123456789", digits) != std::string::npos)
+      throw InputError(std::string(flag) + " must be an integer, got '" + t + "'");
+    errno = 0;
+    (void)std::strtoll(t.c_str(), nullptr, 10);
+    if (errno == ERANGE) throw InputError(std::string(flag) + " " + t + " is not representable in 64 bits");
+    sets.push_back(std::string(key) + "=" + t);
+  };
+  integer(a.replicates, "--replicates", "run.replicates");
+  integer(a.threads, "--threads", "run.threads");
   return io::load_scene(a.scene, sets);
 }
 

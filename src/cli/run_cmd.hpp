@@ -14,7 +14,9 @@ struct RunArgs {
   bool json = false;
   /// --replicates and --threads: override run.replicates and run.threads when given, checked
   /// there like the scene's own values (so --replicates 0 is an error, not "the scene's value").
-  std::optional<int> replicates, threads;
+  /// Kept as given (an integer's digits, checked in load()), so that a value beyond int's range
+  /// is refused with the key's allowed range rather than CLI11's bare "Could not convert".
+  std::optional<std::string> replicates, threads;
   bool quiet = false;  ///< no progress line
 };
 

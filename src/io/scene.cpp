@@ -256,7 +256,12 @@ void apply_override(toml::table& root, const std::string& assignment) {
   toml::table parsed;
   try {
     parsed = toml::parse("v = " + value, std::string_view("--set"));
-  } catch (const toml::parse_error&) {
+  } catch (const toml::parse_error& e) {
+    // an integer's digits that TOML cannot hold (beyond 64 bits) are a number out of range, not a
+    // bare word: taken as a string they were reported as "must be an integer, got string"
+    const std::size_t d = !value.empty() && (value[0] == '+' || value[0] == '-') ? 1 : 0;
+    if (value.size() > d && value.find_first_not_of("0123456789_", d) == std::string::npos)
+      throw InputError("--set " + assignment + ": " + std::string(e.description()));
     parsed = toml::table{};
     parsed.insert("v", value);  // a bare word: take it as a string
   }

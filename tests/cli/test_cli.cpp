@@ -522,6 +522,12 @@ TEST(CliRun, OutOfRangeFlagsAreErrors) {
       {"run " + f + " --replicates 0", "run.replicates = 0 is outside the allowed range [1, 100000]"},
       {"run " + f + " --replicates -3", "run.replicates = -3 is outside the allowed range"},
       {"run " + f + " --threads -1", "run.threads = -1 is outside the allowed range [0, 4096]"},
+      // beyond int: CLI11's typed option said only "Could not convert: --replicates = ..."
+      {"run " + f + " --replicates 100000000000", "run.replicates = 100000000000 is outside the allowed range [1, 100000]"},
+      {"run " + f + " --threads 99999999999", "run.threads = 99999999999 is outside the allowed range [0, 4096]"},
+      {"run " + f + " --replicates 99999999999999999999", "--replicates 99999999999999999999 is not representable in 64 bits"},
+      {"run " + f + " --replicates 1e3", "--replicates must be an integer, got '1e3'"},
+      {"modes " + f + " --threads two", "--threads must be an integer, got 'two'"},
       {"modes " + f + " --replicates 0", "run.replicates = 0 is outside the allowed range"},
       {"spectrum /nonexistent.h5 --grid -5", "--grid: -5 is outside the allowed range: an even M in [4, 1024]"},
       {"spectrum /nonexistent.h5 --grid 3", "--grid: 3 is outside the allowed range"},

@@ -67,6 +67,23 @@ TEST(Scene, OverridesApply) {
   EXPECT_FALSE(sc.run.rescale);
 }
 
+// An integer beyond 64 bits in a --set is a number TOML cannot hold, said so with the override
+// named, not a bare word (taken as a string it was "must be an integer, got string"); other
+// words that are not TOML stay strings (output.file=1run.h5 is a file name).
+TEST(Scene, OverrideIntegerBeyond64BitsIsNamed) {
+  for (const std::string v : {"99999999999999999999", "-99999999999999999999", "+99999999999999999999"}) {
+    try {
+      parse_scene(kBase, "t", {"run.seed=" + v});
+      ADD_FAILURE() << v << " accepted";
+    } catch (const granmix::core::InputError& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("--set run.seed=" + v + ": "), std::string::npos) << msg;
+      EXPECT_NE(msg.find("not representable in 64 bits"), std::string::npos) << msg;
+    }
+  }
+  EXPECT_EQ(parse_scene(kBase, "t", {"output.file=1run.h5"}).output.file, "1run.h5");
+}
+
 TEST(Scene, GeneralFormThreeSpecies) {
   const auto sc = parse_scene(R"(
 [mixture]
