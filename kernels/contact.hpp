@@ -19,6 +19,10 @@ namespace granmix::kernels {
 template <class MemSpace>
 struct PairTables {
   Kokkos::View<double**, MemSpace> sigma, k, gamma, cutoff;
+  /// 1 / sigma12, the length that engine.overlap is measured in: the running largest overlap is
+  /// delta / sigma12 (one stiffness for every pair makes delta at the rms relative speed the
+  /// same for all of them, overlap x sigma12, whatever their sizes).
+  double inv_sigma_ref = 1.0;
 };
 
 /// Sums written by contact_forces (indices into the result array):
@@ -61,7 +65,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
   PairTables<MemSpace> pairs;
   Kokkos::View<int*, MemSpace> first, second;
   Kokkos::View<float*, MemSpace> sigma_up;
-  Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma_ij (atomic max)
+  Kokkos::View<double, MemSpace> max_overlap;  ///< running max of delta/sigma12 (atomic max)
   /// Touched list (empty Views: not kept): every particle that gets a force is appended once to
   /// its owner block's part of `touched` (flag 0 -> 1; the counts in `touched_count`,
   /// TouchedLists' layout; `owners` blocks of `segments` segments starting at `seg`, the list parts
@@ -257,7 +261,7 @@ struct PairForces : ArraySum<PairForces<PosView, SpeciesView, MemSpace, Atomic>>
       touch(j, t);
     }
     if (delta <= 0) return;
-    const double ov = delta / sig;
+    const double ov = delta * pairs.inv_sigma_ref;
     worst = ov > worst ? ov : worst;
     energy_sum += energy;
     virial_sum += f * r;

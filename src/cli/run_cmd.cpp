@@ -312,7 +312,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     }
     if (soft)
       std::cout << "\n  soft engine: " << st.steps << " steps, dt = " << fmt(st.dt) << ", largest overlap "
-                << fmt(st.max_overlap_over_sigma) << " sigma, " << st.threads << " thread(s) on " << st.backend << "\n";
+                << fmt(st.max_overlap_over_sigma) << " sigma12, " << st.threads << " thread(s) on " << st.backend << "\n";
     if (!sc.output.file.empty()) std::cout << "\n  output: " << sc.output.file << "\n";
   }
   if (!error.empty()) {

@@ -72,7 +72,7 @@ Outcome collide(int a, int b, double b_frac, double phase, int steps_per_contact
   const double vn_out = (out.vx[0] - out.vx[1]) * nx + (out.vy[0] - out.vy[1]) * ny;
   Outcome o;
   o.restitution = -vn_out / vn_in;
-  o.max_overlap_over_sigma12 = e.stats().max_overlap_over_sigma * sig / m.sigma_ref();
+  o.max_overlap_over_sigma12 = e.stats().max_overlap_over_sigma;  // delta / sigma12
   // Damped oscillator: delta_max = (v_n/omega_0) exp(-beta/sqrt(1-beta^2) atan(sqrt(1-beta^2)/beta)).
   const double w0 = std::sqrt(k / mu), q = std::sqrt(1 - beta * beta);
   o.expected_overlap_over_sigma12 = v_rel * nx / w0 * std::exp(-beta / q * std::atan2(q, beta)) / m.sigma_ref();
@@ -212,6 +212,26 @@ static std::string stop_message(SoftEngine<TestExecSpace>& e) {
   return "";
 }
 
+// engine.overlap is delta/sigma12 at the rms relative speed, the same delta for every pair (one
+// stiffness), and the overlap limit is checked in that unit. At sigma1/sigma2 = 10 the small pair's
+// sigma22 is sigma12 / 5.5, so its delta/sigma22 is 5.5x the target at the rms speed: checked in
+// that unit (as before 2026-12-22) the default scene with size_ratio = 10 stopped at step 600 of
+// N = 2000 ("delta/sigma_ij = 0.0500192 exceeds the limit 0.05") with contacts exactly as hard as
+// asked. Now it runs; its largest delta/sigma12 stays within the limit (10 x 0.005), at the
+// ~2x the target that collisions faster than the rms speed reach (2.19x in `granmix run
+// scenes/default.toml --engine soft --set mixture.size_ratio=10 --set box.N=2000 --set run.cpp=5`).
+TEST(SoftCollision, LargeSizeRatioIsCheckedInTheOverlapsUnit) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.1, 4.0, 10.0, 0.2, 0.8, 0.8, 0.8);
+  sc.engine.kind = "soft";
+  const auto box = granmix::core::box_for_count(sc.mixture, 2000);
+  SoftEngine<TestExecSpace> e(sc, box, 1);
+  EXPECT_NO_THROW(e.advance_to_cpp(5.0));
+  const double worst = e.stats().max_overlap_over_sigma;
+  EXPECT_GT(worst, sc.engine.overlap);  // contacts at and above the rms speed happened
+  EXPECT_LT(worst, sc.engine.overlap_limit * sc.engine.overlap);
+}
+
 // Contacts so stiff (engine.overlap = 1e-9) that a collision takes ~10^7 steps in a box of 250:
 // after 1000 steps without one (~1e-4 expected), the run stops with the steps a collision takes
 // and the keys to change, not with "does not collide".
@@ -295,7 +315,7 @@ TEST(SoftCollision, OverlappingInitialStateIsRefused) {
     ADD_FAILURE() << "accepted an overlap of 0.3 sigma";
   } catch (const granmix::core::InputError& err) {
     const std::string m = err.what();
-    EXPECT_NE(m.find("the initial state overlaps: particles 0 and 1 at delta/sigma_ij = 0.3"), std::string::npos) << m;
+    EXPECT_NE(m.find("the initial state overlaps: particles 0 and 1 at delta/sigma12 = 0.3"), std::string::npos) << m;
   }
   place_next_to_0(1e-4);
   SoftEngine<TestExecSpace> ok(sc, box, s);

@@ -31,7 +31,7 @@ struct SoftStats {
   std::uint64_t steps = 0;
   double dt = 0;
   double k = 0;                      ///< stiffness (same for every pair)
-  double max_overlap_over_sigma = 0; ///< largest delta/sigma_ij seen so far
+  double max_overlap_over_sigma = 0; ///< largest delta/sigma12 seen so far (engine.overlap's unit)
   double wall_seconds_stepping = 0;
   int threads = 1;
   std::string backend;

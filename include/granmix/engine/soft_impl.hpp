@@ -319,6 +319,7 @@ class SoftEngine final : public SoftEngineBase {
     pairs_.k = Kokkos::View<double**, Mem>("granmix::soft::pair_k", S_, S_);
     pairs_.gamma = Kokkos::View<double**, Mem>("granmix::soft::pair_gamma", S_, S_);
     pairs_.cutoff = Kokkos::View<double**, Mem>("granmix::soft::pair_cutoff", S_, S_);
+    pairs_.inv_sigma_ref = 1.0 / m.sigma_ref();
     auto hs = Kokkos::create_mirror_view(pairs_.sigma), hk = Kokkos::create_mirror_view(pairs_.k),
          hg = Kokkos::create_mirror_view(pairs_.gamma), hc = Kokkos::create_mirror_view(pairs_.cutoff);
     gamma_cooling_.assign(S_ * S_, 0.0);
@@ -460,7 +461,7 @@ class SoftEngine final : public SoftEngineBase {
     refuse_overlapping_start();
   }
 
-  /// A given initial state (the constructor from a Snapshot) whose largest overlap delta/sigma_ij
+  /// A given initial state (the constructor from a Snapshot) whose largest overlap delta/sigma12
   /// already exceeds the run's limit would only blow up at the first step: refused as bad input,
   /// with the pair and the limit. Smaller overlaps (a state taken from a soft run) are contacts.
   void refuse_overlapping_start() const {
@@ -469,7 +470,7 @@ class SoftEngine final : public SoftEngineBase {
     const double overlap = worst_pair(pi, pj), limit = scene_.engine.overlap_limit * target_overlap_;
     if (pi >= 0 && overlap > limit)
       throw core::InputError("soft engine: the initial state overlaps: particles " + std::to_string(pi) + " and " +
-                             std::to_string(pj) + " at delta/sigma_ij = " + num(overlap) + ", beyond the limit " +
+                             std::to_string(pj) + " at delta/sigma12 = " + num(overlap) + ", beyond the limit " +
                              num(limit) + " (engine.overlap_limit x engine.overlap)");
   }
 
@@ -659,7 +660,7 @@ class SoftEngine final : public SoftEngineBase {
     if (worst > limit) {
       int pi = -1, pj = -1;
       worst_pair(pi, pj);
-      throw core::RunError("soft engine: overlap delta/sigma_ij = " + num(worst) + " exceeds the limit " + num(limit) +
+      throw core::RunError("soft engine: overlap delta/sigma12 = " + num(worst) + " exceeds the limit " + num(limit) +
                            " (engine.overlap_limit x engine.overlap) by step " + std::to_string(steps_) + ", pair (" +
                            std::to_string(pi) + ", " + std::to_string(pj) +
                            "); the contacts are too soft for these speeds (lower engine.overlap)");
@@ -673,8 +674,9 @@ class SoftEngine final : public SoftEngineBase {
     }
   }
 
-  /// The pair of the list with the largest overlap delta/sigma_ij, which it returns (host, only at
-  /// start-up and on failure; pi = pj = -1 and -1 for an empty list).
+  /// The pair of the list with the largest overlap delta/sigma12 (the unit of engine.overlap and
+  /// of the running maximum), which it returns (host, only at start-up and on failure; pi = pj =
+  /// -1 and -1 for an empty list).
   double worst_pair(int& pi, int& pj) const {
     const core::Snapshot s = snapshot();  // original order; the list is in slot order
     auto hid = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), id_);
@@ -687,8 +689,8 @@ class SoftEngine final : public SoftEngineBase {
       auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
       const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
                                  std::pow(mi(s.z[i] - s.z[j]), 2));
-      if ((sig - r) / sig > best) {
-        best = (sig - r) / sig;
+      if ((sig - r) * pairs_.inv_sigma_ref > best) {
+        best = (sig - r) * pairs_.inv_sigma_ref;
         pi = i;
         pj = j;
       }
