@@ -26,17 +26,43 @@ std::string num(double v) {
   return o.str();
 }
 
-/// A cell grid for overlap queries (cell width >= the largest diameter; all pairs when the box
-/// has fewer than 3 cells per side).
+/// A cell grid for overlap queries. A query for a sphere of diameter d visits the cells within
+/// its reach (d + dmax) / 2 (every sphere it can overlap), r = ceil(reach / w) cells each way.
+/// Cells are dmax / k wide, k = 1, 2 or 3 (at most dmax / dmin), the k of the least expected
+/// work per query over the species (cells read + 2 x spheres met: measured, a sphere costs about
+/// two cells' reads). For a size ratio of 3 at x1 = 0.1 that is k = 3: a small sphere's query
+/// reads 125 cells holding ~30 spheres instead of 27 holding ~170 (2.1x faster at phi = 0.45);
+/// for a ratio of 2 with 90 % large spheres, k = 1 (k = 2 ran 1.8x slower). A box of fewer than
+/// 2 r + 1 cells per side for the widest reach, or more than ~4 cells per particle (a dilute
+/// box: phi = 1e-9 at N = 200 has L = 4700 sigma and would otherwise ask for L^3 cells), takes
+/// wider cells down to dmax wide; below 3 of those per side, one cell holds all. Wider cells
+/// are still correct, only slower. Which cells a query reads changes only the order in which it
+/// meets the spheres, not its answer (a yes/no, a minimum), so the states do not depend on it.
 class Grid {
  public:
-  Grid(double L, double smax, std::size_t n) : L_(L) {
-    // cells at least smax wide (a sphere's overlaps are then in its 27 cells), and at most
-    // ~4 per particle: a dilute box (phi = 1e-9 at N = 200 has L = 4700 sigma) would otherwise
-    // ask for L^3 cells (10^11 there). Wider cells are still correct, only slower.
-    const double per_side = std::cbrt(std::max(27.0, 4.0 * static_cast<double>(n)));
-    M_ = static_cast<int>(std::min(std::floor(L / smax), std::floor(per_side)));
-    if (M_ < 3) M_ = 1;
+  /// `diameters` and `counts` per species; n particles in all.
+  Grid(double L, const std::vector<double>& diameters, const std::vector<std::int64_t>& counts, std::size_t n)
+      : L_(L), smax_(*std::max_element(diameters.begin(), diameters.end())), M_(1) {
+    const double smin = *std::min_element(diameters.begin(), diameters.end());
+    const double per_side = std::floor(std::cbrt(std::max(27.0, 4.0 * static_cast<double>(n))));
+    const int k_max = static_cast<int>(std::min(3.0, std::max(1.0, std::floor(smax_ / smin))));
+    const double density = static_cast<double>(n) / (L * L * L);
+    double best = std::numeric_limits<double>::infinity();
+    for (int k = 1; k <= k_max; ++k) {
+      // the widest reach, dmax, in cells: 2 r + 1 of them must fit in the box (no cell twice)
+      const int M = static_cast<int>(std::min(std::floor(L * k / smax_), per_side));
+      if (M < 3 || M < 2 * reach_cells(smax_, L / M) + 1) continue;
+      const double w = L / M;
+      double cost = 0;
+      for (std::size_t a = 0; a < diameters.size(); ++a) {
+        const double cells = std::pow(2.0 * reach_cells(0.5 * (diameters[a] + smax_), w) + 1.0, 3);
+        cost += static_cast<double>(counts[a]) * cells * (1.0 + 2.0 * density * w * w * w);
+      }
+      if (cost < best) {
+        best = cost;
+        M_ = M;
+      }
+    }
     w_ = L / M_;
     head_.assign(static_cast<std::size_t>(M_) * M_ * M_, -1);
     next_.assign(n, -1);
@@ -61,26 +87,49 @@ class Grid {
     if (next_[i] >= 0) prev_[next_[i]] = prev_[i];
     cell_[i] = -1;
   }
-  /// Calls f(j) for every particle in the 27 cells around (x, y, z) (all particles if M < 3).
+  /// Calls f(j) for every particle in the cells within reach of a sphere of diameter d at
+  /// (x, y, z) (all particles if the grid is one cell).
   template <class F>
-  void neighbours(double x, double y, double z, F&& f) const {
+  void neighbours(double x, double y, double z, double d, F&& f) const {
     if (M_ == 1) {
       for (int j = head_[0]; j >= 0; j = next_[j]) f(j);
       return;
     }
-    const int c = cell_of(x, y, z);
-    const int cx = c % M_, cy = (c / M_) % M_, cz = c / (M_ * M_);
-    for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          const int k = (((cz + dz + M_) % M_) * M_ + (cy + dy + M_) % M_) * M_ + (cx + dx + M_) % M_;
-          for (int j = head_[k]; j >= 0; j = next_[j]) f(j);
-        }
+    const int r = reach_cells(0.5 * (d + smax_), w_);
+    auto cell = [this](double v) { return std::min(std::max(static_cast<int>(v / w_), 0), M_ - 1); };
+    // the wrapped cell indices along each axis, once per query (not a division per cell)
+    int ix[2 * kMaxReach + 1], iy[2 * kMaxReach + 1], iz[2 * kMaxReach + 1];
+    const int n = 2 * r + 1, cx = cell(x) - r + M_, cy = cell(y) - r + M_, cz = cell(z) - r + M_;
+    for (int q = 0; q < n; ++q) {
+      ix[q] = (cx + q) % M_;
+      iy[q] = ((cy + q) % M_) * M_;
+      iz[q] = ((cz + q) % M_) * M_ * M_;
+    }
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b) {
+        const int* row = head_.data() + iz[a] + iy[b];
+        for (int q = 0; q < n; ++q)
+          for (int j = row[ix[q]]; j >= 0; j = next_[j]) f(j);
+      }
   }
-  double min_image(double d) const { return d - L_ * std::nearbyint(d / L_); }
+  /// d - L nearbyint(d / L) for |d| < L (positions lie in [0, L)), without the libm call (10 %
+  /// of the generator's time): nearbyint rounds halves to even, so +-0.5 goes to 0, as here.
+  double min_image(double d) const {
+    const double q = d / L_;
+    return q > 0.5 ? d - L_ : (q < -0.5 ? d + L_ : d);
+  }
 
  private:
-  double L_, w_;
+  /// The most cells a reach spans: (dmin + dmax) / 2 with cells dmax / 3 wide is at most 3, dmax is
+  /// 3 (reach_cells' margin can add one).
+  static constexpr int kMaxReach = 4;
+  /// Cells of width w spanned by a reach (at least 1: a sphere's own cell's neighbours).
+  /// (1 + 1e-9: a reach of exactly 2 cells that rounds to 2.0000000000000004 of them takes 3,
+  /// one that rounds below 2 still takes 2 and the margin covers the rounding of the cells' indices)
+  static int reach_cells(double reach, double w) {
+    return std::max(1, static_cast<int>(std::ceil(reach / w * (1.0 + 1e-9))));
+  }
+  double L_, smax_, w_;
   int M_;
   std::vector<int> head_, next_, prev_, cell_;
 };
@@ -98,7 +147,7 @@ double dist2(const Grid& g, const Packing& p, int j, double x, double y, double 
 /// Is a sphere of diameter di at (x, y, z) free of overlap with the placed particles (except self)?
 bool fits(const Grid& g, const Packing& p, int self, double x, double y, double z, double di) {
   bool ok = true;
-  g.neighbours(x, y, z, [&](int j) {
+  g.neighbours(x, y, z, di, [&](int j) {
     if (!ok || j == self) return;
     const double c = 0.5 * (di + p.d[j]);
     if (dist2(g, p, j, x, y, z) < c * c) ok = false;
@@ -169,13 +218,13 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
   Rng rng(seed);
   bool done = false;
   if (box.phi_realised <= 0.30) {
-    Grid g(L, smax, N);
+    Grid g(L, m.diameter, box.N_i, N);
     if (insert_all(g, p, order, 1.0, L, rng, 1000)) done = true;
   }
   if (!done) {
     // reduced-size insertion at phi_0 = min(phi, 0.25), then MC inflation to the full sizes
     const double lambda = std::min(1.0, std::cbrt(0.25 / box.phi_realised));
-    Grid g(L, smax, N);
+    Grid g(L, m.diameter, box.N_i, N);
     std::fill(p.d.begin(), p.d.end(), 0.0);
     if (!insert_all(g, p, order, lambda, L, rng, 100000))
       throw RunError("initial state: insertion at reduced diameters failed (phi = " + num(box.phi_realised) + ")");
@@ -206,7 +255,8 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
         if (p.d[i] < p.sigma[i]) {
           // grow by half the free room to the nearest neighbour (to full size if it fits)
           double room = std::numeric_limits<double>::infinity();
-          g.neighbours(p.x[i], p.y[i], p.z[i], [&](int j) {
+          // (reach from the target diameter: every sphere that keeps i below it)
+          g.neighbours(p.x[i], p.y[i], p.z[i], p.sigma[i], [&](int j) {
             if (j == i) return;
             room = std::min(room, 2.0 * std::sqrt(dist2(g, p, j, p.x[i], p.y[i], p.z[i])) - p.d[j]);
           });

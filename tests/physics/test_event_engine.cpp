@@ -117,6 +117,21 @@ TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
   }
 }
 
+// A mixture with mostly small spheres (size ratio 3, x1 = 0.1: 10 % large) takes cells a third
+// of the large diameter wide (see Grid in initial_state.cpp): each query reads the cells within its
+// own reach, (d + dmax) / 2, so a reach cut short would leave overlaps, which this checks by brute
+// force (gap >= -1e-12 sigma as above; the overlap test's reach taken as dmax / 2 fails it at ratio
+// 3, where the test above, whose mixture takes cells dmax wide, still passes). Also ratio 1/3 (90 %
+// large, cells dmax wide) and 2.
+TEST(InitialState, NonOverlappingWithCellsSizedForTheSmallSpheres) {
+  for (const double ratio : {3.0, 1.0 / 3.0, 2.0}) {
+    const auto m = Mixture::binary(0.1, 4.0, ratio, 0.42, 1, 1, 1);
+    const BoxCount box = granmix::core::box_for_count(m, 1000);
+    const auto s = granmix::core::make_initial_state(m, box, 11);
+    EXPECT_GE(min_gap_over_sigma_brute(s), -1e-12) << "size ratio " << ratio;
+  }
+}
+
 // The generator's documented limit, phi = 0.55, is reached: mixture.phi = 0.55 is realised as
 // 0.55000000000000027 here (the box side from a cube root), which was refused as "phi = 0.55 is
 // outside the allowed range (0, 0.55]"; the check now allows a relative 1e-12 for round-off. A
