@@ -176,7 +176,8 @@ bool insert_all(Grid& g, Packing& p, const std::vector<int>& order, double lambd
 
 }  // namespace
 
-void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed, Snapshot& out) {
+void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed, Snapshot& out, int* sweeps) {
+  if (sweeps) *sweeps = 0;
   m.validate();
   const int s = m.species();
   if (static_cast<int>(box.N_i.size()) != s) throw InputError("initial state: box.N_i does not match the mixture");
@@ -250,7 +251,12 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
           g.insert(i, x, y, z);
           step[i] = std::min(step[i] * 1.05, 0.5 * p.sigma[i]);
         } else {
-          step[i] = std::max(step[i] * 0.95, 1e-4 * p.sigma[i]);
+          // x 0.99 per rejection: each step settles where ~17 % of its moves are accepted
+          // (1.05^p 0.99^(1-p) = 1). With x 0.95 that was 50 %, which a sphere touching a
+          // neighbour (half of all directions blocked at any step) cannot reach: its step shrank to
+          // the floor, its cage stopped relaxing, and the last few spheres took thousands of
+          // sweeps to reach full size (phi = 0.5, N = 32 000: 7149 sweeps, 95 s; now 532, 6.2 s).
+          step[i] = std::max(step[i] * 0.99, 1e-4 * p.sigma[i]);
         }
         if (p.d[i] < p.sigma[i]) {
           // grow by half the free room to the nearest neighbour (to full size if it fits)
@@ -267,6 +273,7 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
       for (std::size_t i = 0; i < N && all_full; ++i) all_full = p.d[i] >= p.sigma[i];
       if (all_full) break;
     }
+    if (sweeps) *sweeps = std::min(sweep + 1, max_sweeps);
     if (sweep >= max_sweeps)
       throw RunError("initial state: Monte-Carlo inflation did not reach phi = " + num(box.phi_realised) + " in " +
                      std::to_string(max_sweeps) + " sweeps");

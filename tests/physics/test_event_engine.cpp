@@ -132,6 +132,24 @@ TEST(InitialState, NonOverlappingWithCellsSizedForTheSmallSpheres) {
   }
 }
 
+// The inflation's sweeps (deterministic for a seed): each sphere's move size adapts to ~17 %
+// accepted moves. It adapted to 50 %, which a sphere touching a neighbour cannot reach, so caged
+// spheres' moves shrank to nothing and the last few took thousands of sweeps: seed 1, N = 2000,
+// phi = 0.5: 5659 sweeps before, 411 now; phi = 0.55: 16256 before, 1533 now. Bounds at ~1/3 of
+// the old counts and 3.3-3.6x the new ones (seeds 1-3 gave 392-431 and 1440-1533).
+TEST(InitialState, InflationSweepsStayFewWhenDense) {
+  for (const auto& [phi, most] : {std::pair<double, int>{0.5, 1500}, std::pair<double, int>{0.55, 5000}}) {
+    const auto m = Mixture::binary(0.1, 4.0, 1.0, phi, 1, 1, 1);
+    const BoxCount box = granmix::core::box_for_count(m, 2000);
+    granmix::core::Snapshot s;
+    int sweeps = 0;
+    granmix::core::random_positions(m, box, 1, s, &sweeps);
+    std::printf("phi %.2f: %d sweeps\n", phi, sweeps);
+    EXPECT_GT(sweeps, 0) << "phi " << phi;  // the inflation ran
+    EXPECT_LT(sweeps, most) << "phi " << phi;
+  }
+}
+
 // The generator's documented limit, phi = 0.55, is reached: mixture.phi = 0.55 is realised as
 // 0.55000000000000027 here (the box side from a cube root), which was refused as "phi = 0.55 is
 // outside the allowed range (0, 0.55]"; the check now allows a relative 1e-12 for round-off. A
