@@ -534,7 +534,7 @@ int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   const analysis::RelaxationFit fit = analysis::fit_relaxation(runs, units, rs);
   // The fit with the intercept fixed to the direct cooling rate in the fit's units (Summary::zeta0_star, mean and
   // standard error over the runs): the free intercept extrapolates from the lowest shell, whose decay in a box
-  // below L_vortex carries a nonlinear mode-coupling part (README, "Status"), while the slope eta* does not.
+  // below L_vortex carries a nonlinear mode-coupling part (docs/status-log.md, the relaxation fit), while the slope eta* does not.
   const auto& S = res.summary;
   const double zeta_direct = S.zeta0_star.mean, zeta_direct_err = S.zeta0_star.stderr_;
   analysis::RelaxationFit fixed;
