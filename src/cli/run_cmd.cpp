@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <sstream>
@@ -172,6 +173,38 @@ void write_series(io::H5Writer& w, const std::string& prefix, const engine::RunR
   }
 }
 
+/// granmix/replicates: one row per replicate (index k: observables/ for k = 0, else
+/// observables/replicate_k/), its seed and figures, so that an ensemble's verdicts (the fraction
+/// of unstable replicates at each box size, as in the paper's Figs. 2-3) need no re-analysis.
+/// NaN where a figure does not exist: the verdict of a run the detector did not judge (too short,
+/// analysis.vortex off), the onset of a stable run, the figures of a run too short for them.
+void write_replicate_table(io::H5Writer& w, const engine::ReplicateResult& res) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<unsigned long long> seed;
+  std::vector<double> unstable, onset, clusters, T12, cool, rate, cpp, stopped;
+  for (const auto& r : res.runs) {
+    seed.push_back(static_cast<unsigned long long>(r.seed));
+    const bool judged = r.detector && r.detector->verdict != analysis::Verdict::undetermined;
+    unstable.push_back(judged ? (r.detector->verdict == analysis::Verdict::unstable ? 1.0 : 0.0) : nan);
+    onset.push_back(judged && r.detector->vortex_onset_cpp ? *r.detector->vortex_onset_cpp : nan);
+    clusters.push_back(judged && r.detector->cluster_onset_cpp ? *r.detector->cluster_onset_cpp : nan);
+    T12.push_back(r.summary.T1_over_T2);
+    cool.push_back(r.summary.cooling_rate_per_cpp);
+    rate.push_back(r.summary.collision_rate_over_enskog);
+    cpp.push_back(r.series.empty() ? 0.0 : r.series.back().cpp);
+    stopped.push_back(r.error.empty() ? 0.0 : 1.0);
+  }
+  w.columns("granmix/replicates", {{"vortex_unstable", unstable},
+                                   {"vortex_onset_cpp", onset},
+                                   {"cluster_onset_cpp", clusters},
+                                   {"T1_over_T2", T12},
+                                   {"cooling_rate_per_cpp", cool},
+                                   {"collision_rate_over_enskog", rate},
+                                   {"cpp", cpp},
+                                   {"stopped", stopped}},
+            {{"seed", seed}});
+}
+
 /// The message of the first replicate (in seed order) that stopped early, "" when none did.
 std::string first_stop(const engine::ReplicateResult& res) {
   for (const auto& r : res.runs)
@@ -230,6 +263,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     h5->string_attributes("granmix/summary", {{"engine", sc.engine.kind}, {"error", error}});
     write_series(*h5, "", r0, s);
     for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
+    write_replicate_table(*h5, res);
     h5->snapshots(r0.snapshots);
   }
 

@@ -195,6 +195,22 @@ void H5Writer::observable(const std::string& name, const std::vector<double>& ti
   flush(fid(file_));
 }
 
+void H5Writer::columns(const std::string& group, const std::vector<std::pair<std::string, std::vector<double>>>& cols,
+                       const std::vector<std::pair<std::string, std::vector<unsigned long long>>>& integer_cols) {
+  const std::size_t n = !cols.empty() ? cols.front().second.size()
+                                      : (!integer_cols.empty() ? integer_cols.front().second.size() : 0);
+  for (const auto& c : cols)
+    if (c.second.size() != n) throw core::InputError("HDF5: the columns of " + group + " differ in length (" + c.first + ")");
+  for (const auto& c : integer_cols)
+    if (c.second.size() != n) throw core::InputError("HDF5: the columns of " + group + " differ in length (" + c.first + ")");
+  {
+    Handle g = open_group(fid(file_), group);
+    for (const auto& c : integer_cols) write_dataset(g, c.first, H5T_NATIVE_ULLONG, {n}, c.second.data());
+    for (const auto& c : cols) write_dataset(g, c.first, H5T_NATIVE_DOUBLE, {n}, c.second.data());
+  }
+  flush(fid(file_));
+}
+
 void H5Writer::snapshots(const std::vector<core::Snapshot>& snaps) {
   if (snaps.empty()) return;
   const hid_t f = fid(file_);

@@ -38,6 +38,11 @@ class H5Writer {
   /// An H5MD observable: `values` is row-major [T][width].
   void observable(const std::string& name, const std::vector<double>& time, const std::vector<double>& values,
                   int width = 1);
+  /// A table as 1-D datasets of one length under `group` (created when missing), one per column,
+  /// double and unsigned 64-bit integer columns (seeds), e.g. "granmix/replicates". Throws
+  /// core::InputError when the columns' lengths differ.
+  void columns(const std::string& group, const std::vector<std::pair<std::string, std::vector<double>>>& cols,
+               const std::vector<std::pair<std::string, std::vector<unsigned long long>>>& integer_cols = {});
   /// Particle snapshots (all with the same N and species) as H5MD position/velocity time series.
   void snapshots(const std::vector<core::Snapshot>& snaps);
 
