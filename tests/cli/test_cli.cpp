@@ -337,7 +337,12 @@ TEST(CliRun, OutputThatCannotBeWrittenIsAnErrorNotACrash) {
   const auto r = run("run " + write_scene("fsize", kRunScene) + " --quiet --set box.N=2000 --set run.cpp=30 --out " + h5,
                      true, "bash -c 'trap \"\" XFSZ; ulimit -f 64; exec \"$0\" \"$@\"' ");
   EXPECT_EQ(r.status, 3) << r.out;
-  EXPECT_NE(r.out.find("HDF5: cannot write dataset"), std::string::npos) << r.out;
+  // the first operation past the limit fails: a dataset's write, or the flush after one (HDF5
+  // caches writes; the message became the flush's when granmix/replicates was added before the
+  // snapshots)
+  EXPECT_TRUE(r.out.find("HDF5: cannot write dataset") != std::string::npos ||
+              r.out.find("HDF5: cannot flush the output file") != std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find(h5 + ":/"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("(File too large); the output file is incomplete"), std::string::npos) << r.out;
   std::remove(h5.c_str());
