@@ -231,33 +231,36 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
       throw RunError("initial state: insertion at reduced diameters failed (phi = " + num(box.phi_realised) + ")");
     std::vector<double> step(N);
     for (std::size_t i = 0; i < N; ++i) step[i] = 0.1 * p.sigma[i];
+    // One hard-sphere Monte-Carlo move of a random sphere, its step adapted. x 0.99 per rejection:
+    // each step settles where ~17 % of its moves are accepted (1.05^p 0.99^(1-p) = 1). With x 0.95
+    // that was 50 %, which a sphere touching a neighbour (half of all directions blocked at any
+    // step) cannot reach: its step shrank to the floor, its cage stopped relaxing, and the last
+    // few spheres took thousands of sweeps to reach full size (phi = 0.5, N = 32 000: 7149 sweeps).
+    auto move = [&]() {
+      const int i = static_cast<int>(rng.below(N));
+      double x = p.x[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+      double y = p.y[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+      double z = p.z[i] + step[i] * (2.0 * rng.uniform() - 1.0);
+      x -= L * std::floor(x / L); y -= L * std::floor(y / L); z -= L * std::floor(z / L);
+      if (x >= L) x = 0.0;
+      if (y >= L) y = 0.0;
+      if (z >= L) z = 0.0;
+      if (fits(g, p, i, x, y, z, p.d[i])) {
+        g.remove(i);
+        p.x[i] = x; p.y[i] = y; p.z[i] = z;
+        g.insert(i, x, y, z);
+        step[i] = std::min(step[i] * 1.05, 0.5 * p.sigma[i]);
+      } else {
+        step[i] = std::max(step[i] * 0.99, 1e-4 * p.sigma[i]);
+      }
+      return i;
+    };
     const int max_sweeps = 20000;
     int sweep = 0;
     for (; sweep < max_sweeps; ++sweep) {
       bool all_full = true;
       for (std::size_t n = 0; n < N; ++n) {
-        const int i = static_cast<int>(rng.below(N));
-        // hard-sphere Monte-Carlo move
-        double x = p.x[i] + step[i] * (2.0 * rng.uniform() - 1.0);
-        double y = p.y[i] + step[i] * (2.0 * rng.uniform() - 1.0);
-        double z = p.z[i] + step[i] * (2.0 * rng.uniform() - 1.0);
-        x -= L * std::floor(x / L); y -= L * std::floor(y / L); z -= L * std::floor(z / L);
-        if (x >= L) x = 0.0;
-        if (y >= L) y = 0.0;
-        if (z >= L) z = 0.0;
-        if (fits(g, p, i, x, y, z, p.d[i])) {
-          g.remove(i);
-          p.x[i] = x; p.y[i] = y; p.z[i] = z;
-          g.insert(i, x, y, z);
-          step[i] = std::min(step[i] * 1.05, 0.5 * p.sigma[i]);
-        } else {
-          // x 0.99 per rejection: each step settles where ~17 % of its moves are accepted
-          // (1.05^p 0.99^(1-p) = 1). With x 0.95 that was 50 %, which a sphere touching a
-          // neighbour (half of all directions blocked at any step) cannot reach: its step shrank to
-          // the floor, its cage stopped relaxing, and the last few spheres took thousands of
-          // sweeps to reach full size (phi = 0.5, N = 32 000: 7149 sweeps, 95 s; now 532, 6.2 s).
-          step[i] = std::max(step[i] * 0.99, 1e-4 * p.sigma[i]);
-        }
+        const int i = move();
         if (p.d[i] < p.sigma[i]) {
           // grow by half the free room to the nearest neighbour (to full size if it fits)
           double room = std::numeric_limits<double>::infinity();
@@ -273,10 +276,20 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
       for (std::size_t i = 0; i < N && all_full; ++i) all_full = p.d[i] >= p.sigma[i];
       if (all_full) break;
     }
-    if (sweeps) *sweeps = std::min(sweep + 1, max_sweeps);
     if (sweep >= max_sweeps)
       throw RunError("initial state: Monte-Carlo inflation did not reach phi = " + num(box.phi_realised) + " in " +
                      std::to_string(max_sweeps) + " sweeps");
+    // Then as many sweeps again at the full sizes: the spheres that grew until they touched
+    // leave an excess of near contacts. Measured as the elastic collision rate over the first
+    // 2 cpp over Enskog's (`granmix run scenes/default.toml --set mixture.phi=P --set box.N=8000
+    // --set mixture.alpha=1 --set run.cpp=2 --set run.skip_cpp=0 --json`), this generator with
+    // these sweeps / without them / the one before 2026-12-22 (x 0.95, no relaxation): phi = 0.45
+    // 0.992 / 1.065 / 1.059, 0.5 1.046 / 1.236 / 1.067, 0.55 1.169 / - / 1.164 (8.9 s against
+    // 68 s). Test InitialState.DenseStateHasNoExcessOfContacts.
+    const int inflation = sweep + 1;
+    for (int r = 0; r < inflation; ++r)
+      for (std::size_t n = 0; n < N; ++n) move();
+    if (sweeps) *sweeps = 2 * inflation;
   }
   out.x = std::move(p.x);
   out.y = std::move(p.y);

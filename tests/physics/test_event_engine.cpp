@@ -132,11 +132,12 @@ TEST(InitialState, NonOverlappingWithCellsSizedForTheSmallSpheres) {
   }
 }
 
-// The inflation's sweeps (deterministic for a seed): each sphere's move size adapts to ~17 %
+// The generator's sweeps (deterministic for a seed): each sphere's move size adapts to ~17 %
 // accepted moves. It adapted to 50 %, which a sphere touching a neighbour cannot reach, so caged
 // spheres' moves shrank to nothing and the last few took thousands of sweeps: seed 1, N = 2000,
-// phi = 0.5: 5659 sweeps before, 411 now; phi = 0.55: 16256 before, 1533 now. Bounds at ~1/3 of
-// the old counts and 3.3-3.6x the new ones (seeds 1-3 gave 392-431 and 1440-1533).
+// phi = 0.5: 5659 inflation sweeps before, 411 now; phi = 0.55: 16256 before, 1533 now (seeds
+// 1-3: 392-431 and 1440-1533). Reported with the relaxation sweeps after them (as many again):
+// 822 and 3066. Bounds at ~1/4 and ~1/3 of the old counts, 1.6-1.8x the new ones.
 TEST(InitialState, InflationSweepsStayFewWhenDense) {
   for (const auto& [phi, most] : {std::pair<double, int>{0.5, 1500}, std::pair<double, int>{0.55, 5000}}) {
     const auto m = Mixture::binary(0.1, 4.0, 1.0, phi, 1, 1, 1);
@@ -148,6 +149,31 @@ TEST(InitialState, InflationSweepsStayFewWhenDense) {
     EXPECT_GT(sweeps, 0) << "phi " << phi;  // the inflation ran
     EXPECT_LT(sweeps, most) << "phi " << phi;
   }
+}
+
+// The spheres of the inflation grow until they nearly touch, which leaves an excess of near
+// contacts; the sweeps at full size after it relax that. Monodisperse, phi = 0.5, N = 2000, seed 1:
+// pairs with gap below 0.01 sigma per particle against the equilibrium estimate to first order in
+// the gap, (1/2) n 4 pi sigma^2 g_CS(sigma) 0.01 sigma (g_CS = 6: 0.364 per particle; g(r) falls
+// over the shell, so equilibrium itself reads a few per cent below it). Measured: 0.943 of it with
+// the relaxation (679 pairs), 1.169 without (842; seeds 2-3 alike); 3.8 % Poisson error. Bound
+// 1.08: 2 errors above the estimate, and the unrelaxed state fails it by 2.4 more.
+TEST(InitialState, DenseStateHasNoExcessOfContacts) {
+  const double phi = 0.5, eps = 0.01;
+  const auto m = Mixture::monodisperse(phi, 1.0);
+  const BoxCount box = granmix::core::box_for_count(m, 2000);
+  const auto s = granmix::core::make_initial_state(m, box, 1);
+  std::size_t near = 0;
+  for (std::size_t i = 0; i < s.size(); ++i)
+    for (std::size_t j = i + 1; j < s.size(); ++j) {
+      auto mi = [&](double d) { return d - s.L * std::nearbyint(d / s.L); };
+      const double dx = mi(s.x[i] - s.x[j]), dy = mi(s.y[i] - s.y[j]), dz = mi(s.z[i] - s.z[j]);
+      if (std::sqrt(dx * dx + dy * dy + dz * dz) < 1.0 + eps) ++near;
+    }
+  const double g = (1 - phi / 2) / std::pow(1 - phi, 3);
+  const double expect = 0.5 * (6 * phi / M_PI) * 4 * M_PI * g * eps * static_cast<double>(s.size());
+  std::printf("near pairs %zu, first-order equilibrium %.1f, ratio %.3f\n", near, expect, near / expect);
+  EXPECT_LT(static_cast<double>(near) / expect, 1.08);
 }
 
 // The generator's documented limit, phi = 0.55, is reached: mixture.phi = 0.55 is realised as

@@ -10,9 +10,10 @@
 ///   lambda^3 phi = 0.25, then Monte-Carlo "inflation" sweeps: every particle takes a random
 ///   hard-sphere move and then grows towards its own sigma_i by half its free gap to its nearest
 ///   neighbour (each particle limited only by its own neighbours, not by the global smallest gap,
-///   so growth is fast), until every diameter has reached sigma_i. Each particle's move size
-///   adapts to ~17 % accepted moves (a caged sphere keeps moving). Sweeps measured at N = 2000
-///   (seeds 1-3): phi = 0.5 410-575, 0.55 1440-1540; N = 32 000 at 0.5: 532 (5.5 s). The result is disordered and
+///   so growth is fast), until every diameter has reached sigma_i; then as many sweeps again at
+///   the full sizes, which relax the excess of near contacts the growth leaves. Each particle's
+///   move size adapts to ~17 % accepted moves (a caged sphere keeps moving). Inflation sweeps at
+///   N = 2000 (seeds 1-3): phi = 0.5 392-431, 0.55 1440-1533; N = 32 000 at 0.5: 533. The result is disordered and
 ///   non-overlapping (gap >= 0 exactly); the engine's optional elastic equilibration relaxes
 ///   the pair structure afterwards.
 /// Velocities (maxwellian_velocities): each species at T_i = 1 (variance T/m_i per component),
@@ -31,7 +32,8 @@ inline constexpr double kPhiMaxInitial = 0.55;
 /// Fills L, x, y, z (in [0, L)), species, mass, diameter of `out`. Throws InputError when
 /// box.phi_realised > kPhiMaxInitial or the box is smaller than 2 sigma_max, RunError if the
 /// inflation does not converge (it does up to 0.55 in practice).
-/// `sweeps`, when given, receives the number of inflation sweeps (0: RSI at full size sufficed).
+/// `sweeps`, when given, receives the number of Monte-Carlo sweeps, inflation and relaxation (0:
+/// RSI at full size sufficed).
 void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed, Snapshot& out,
                       int* sweeps = nullptr);
 
