@@ -62,8 +62,8 @@ core::Scene load(const RunArgs& a) {
   auto integer = [&sets](const std::optional<std::string>& v, const char* flag, const char* key) {
     if (!v) return;
     const std::string& t = *v;
-    const std::size_t digits = t.find_first_not_of("+-") == 1 || t.empty() ? 1 : 0;
-    if (t.size() <= digits || t.find_first_not_of("0123456789", digits) != std::string::npos)
+    const std::size_t sign = !t.empty() && (t[0] == '+' || t[0] == '-') ? 1 : 0;
+    if (t.size() <= sign || t.find_first_not_of("0123456789", sign) != std::string::npos)
       throw InputError(std::string(flag) + " must be an integer, got '" + t + "'");
     errno = 0;
     (void)std::strtoll(t.c_str(), nullptr, 10);
