@@ -332,7 +332,14 @@ class EventEngine::Impl {
     }
     set_rebase_time();
     pair_coll_.assign(static_cast<std::size_t>(s_ * s_), 0);
-    stall_window_ = 100 * static_cast<std::uint64_t>(N_) + 1000000;
+    // The clock must advance by at least 1e-9 mean free times in every window of 4 N + 1000
+    // events (check_stall()). A sound gas passes with a wide margin: W events are W / e
+    // collisions at e events per collision, 2 W / (e N) >= 8 / e mean free times per particle,
+    // >= 8e-8 at the most events per collision the engine accepts (kMaxEventsPerCollision =
+    // 1e8). The window was 100 N + 10^6 events, more than a small box's whole run: the default
+    // scene with mixture.alpha12 = 1e-300 (N = 164) stood still from 5 cpp on and "ran" its
+    // last 195 cpp, 16 000 collisions, at one instant, reporting a cooling rate of 2.6e-17.
+    stall_window_ = 4 * static_cast<std::uint64_t>(N_) + 1000;
 
     // A gas so dilute that a particle would cross more than kMaxEventsPerCollision cells (or
     // pass as many reference-mode horizons) per collision cannot be run: refuse it here rather
@@ -1371,12 +1378,26 @@ class EventEngine::Impl {
 
   void check_stall() {
     const double mft = sqrtT_ > 0.0 ? 1.0 / (rate1_ * sqrtT_) : kNever;
-    if (now_ - stall_time_ < 1e-9 * mft)
-      throw core::RunError("event engine: the run stalls (" + std::to_string(events_ - stall_events_) +
-                           " events while the clock advanced " + num(now_ - stall_time_) +
-                           ", less than 1e-9 mean free times): inelastic collapse? Enable or raise engine.tc");
+    if (now_ - stall_time_ < 1e-9 * mft) {
+      std::string msg = "event engine: the run stalls (" + std::to_string(events_ - stall_events_) +
+                        " events while the clock advanced " + num(now_ - stall_time_) +
+                        ", less than 1e-9 mean free times): ";
+      const std::uint64_t coll = ncoll_ - stall_coll_, tc = tc_elastic_ - stall_tc_;
+      const double alpha_min = *std::min_element(alpha_.begin(), alpha_.end());
+      if (tc_abs_ > 0.0 && coll > 0 && 2 * tc > coll)
+        // the TC model made most of them elastic: not a collapse it can break, but pairs that
+        // keep no relative speed after an inelastic collision (alpha_ij ~ 0) and so stick
+        msg += "the TC model made " + std::to_string(tc) + " of its " + std::to_string(coll) +
+               " collisions elastic, so pairs are sticking: the smallest restitution, " + num(alpha_min) +
+               ", leaves them no relative speed; raise it (mixture.alpha / alpha_ij)";
+      else
+        msg += "inelastic collapse? Enable or raise engine.tc";
+      throw core::RunError(msg);
+    }
     stall_events_ = events_;
     stall_time_ = now_;
+    stall_coll_ = ncoll_;
+    stall_tc_ = tc_elastic_;
   }
 
   void advance_collisions(std::uint64_t n) { run_until(ncoll_ + n, std::numeric_limits<std::uint64_t>::max()); }
@@ -1410,6 +1431,8 @@ class EventEngine::Impl {
     events_ = 0;
     stall_events_ = 0;
     stall_time_ = now_;
+    stall_coll_ = 0;
+    stall_tc_ = 0;
     tc_elastic_ = 0;
     virial_ = 0.0;
     std::fill(pair_coll_.begin(), pair_coll_.end(), 0);
@@ -1574,7 +1597,7 @@ class EventEngine::Impl {
   std::uint64_t ncoll_ = 0, events_ = 0, tc_elastic_ = 0;
   std::vector<std::uint64_t> pair_coll_;
   double virial_ = 0;
-  std::uint64_t stall_window_ = 0, stall_events_ = 0;
+  std::uint64_t stall_window_ = 0, stall_events_ = 0, stall_coll_ = 0, stall_tc_ = 0;
   std::uint64_t check_events_ = kInterruptCheckEvents;  ///< events between interrupt checks (advance_to_cpp())
   double stall_time_ = 0;
   bool log_on_ = false;

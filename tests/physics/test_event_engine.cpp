@@ -422,6 +422,28 @@ TEST(EventEngine, StallStopsWithRunError) {
   EXPECT_GE(f.min_gap(), -kOverlapTol);
 }
 
+// A restitution so small (alpha12 = 1e-300) that a 1-2 collision leaves its pair no relative
+// speed: the pairs stick, the TC model makes every later collision elastic, and the clock stands
+// still. The stall guard's window (4 N + 1000 events, ~20 cpp here) is far shorter than a small
+// box's run: with 100 N + 10^6 events the CLI's default scene with this alpha12 (N = 164) ran its
+// last 195 of 200 cpp at one instant and reported a cooling rate of 2.6e-17 per cpp. Now the run
+// stops within two windows of the clock stopping, and the message says why.
+TEST(EventEngine, StickingPairsStopTheRunNamingTheRestitution) {
+  auto sc = scene_for(Mixture::binary(0.1, 4.0, 1.0, 0.2, 0.8, 0.8, 1e-300));
+  EventEngine e(sc, granmix::core::box_for_count(sc.mixture, 164), 1);
+  try {
+    e.advance_to_cpp(200);
+    ADD_FAILURE() << "ran to 200 cpp";
+  } catch (const granmix::core::RunError& err) {
+    const std::string msg = err.what();
+    EXPECT_NE(msg.find("the run stalls"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("pairs are sticking: the smallest restitution, 1e-300"), std::string::npos) << msg;
+  }
+  const auto o = e.observe();
+  std::printf("stopped at %.1f cpp, time %.6g\n", o.cpp, o.time);
+  EXPECT_LT(o.cpp, 200.0);
+}
+
 namespace {
 void tc_prevents_collapse(double cpp) {
   // alpha = 0.5, phi = 0.3, L = 3 L_vortex: clusters form fast; without a cure inelastic collapse
