@@ -27,7 +27,8 @@ std::string fmt(double v) {
 
 Mixture Mixture::binary(double x1, double mass_ratio, double size_ratio, double phi, double a11,
                         double a22, double a12) {
-  if (!(x1 > 0.0 && x1 < 1.0)) fail("mixture.x1", x1, "(0, 1)");
+  // (x1 <= 2^-54 leaves 1 - x1 = 1 in double precision: species 2 would be all of the mixture)
+  if (!(x1 > 0.0 && x1 < 1.0 && 1.0 - x1 < 1.0)) fail("mixture.x1", x1, "(0, 1), above 5.6e-17 (where 1 - x1 rounds to 1)");
   if (!(mass_ratio >= 1.0 / kScaleMax && mass_ratio <= kScaleMax)) fail("mixture.mass_ratio", mass_ratio, "[1e-100, 1e100]");
   if (!(size_ratio >= 1.0 / kScaleMax && size_ratio <= kScaleMax)) fail("mixture.size_ratio", size_ratio, "[1e-100, 1e100]");
   if (!(a11 > 0.0 && a11 <= 1.0)) fail("mixture.alpha11", a11, "(0, 1]");

@@ -104,6 +104,10 @@ TEST(Mixture, ValidationNamesTheField) {
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1e-101, 0.2, 0.9, 0.9, 0.9); }).find("mixture.size_ratio"), std::string::npos);
   EXPECT_EQ(msg([] { Mixture::binary(0.5, 1e100, 1e-100, 0.2, 0.9, 0.9, 0.9); }), "no error");
   EXPECT_NE(msg([] { Mixture::binary(1.5, 1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.x1"), std::string::npos);
+  // x1 so small that 1 - x1 rounds to 1 named mixture.x1, not the theory's "fraction[1] = 1"
+  EXPECT_NE(msg([] { Mixture::binary(1e-300, 1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.x1 = 1e-300 is outside"),
+            std::string::npos);
+  EXPECT_EQ(msg([] { Mixture::binary(6e-17, 1, 1, 0.2, 0.9, 0.9, 0.9); }), "no error");
   EXPECT_NE(msg([] { Mixture::binary(0.5, -1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.mass_ratio"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 0, 0.2, 0.9, 0.9, 0.9); }).find("mixture.size_ratio"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1, 0.2, 1.1, 0.9, 0.9); }).find("mixture.alpha11 = 1.1"), std::string::npos);
