@@ -88,6 +88,10 @@ void Mixture::validate() const {
     if (!(diameter[i] >= 1.0 / kScaleMax && diameter[i] <= kScaleMax))
       fail("mixture.diameters" + idx, diameter[i], "[1e-100, 1e100]");
     if (!(fraction[i] > 0.0 && fraction[i] <= 1.0)) fail("mixture.fractions" + idx, fraction[i], "(0, 1]");
+    // with other species beside it, a fraction of 1 means theirs are below double precision
+    // (fractions = [1e-300, 1] sums to 1): the theory module would refuse it unnamed
+    if (s > 1 && fraction[i] >= 1.0)
+      fail("mixture.fractions" + idx, fraction[i], "(0, 1) when there are other species (theirs are below 1e-16 of it)");
     sum += fraction[i];
   }
   if (std::abs(sum - 1.0) > 1e-9)

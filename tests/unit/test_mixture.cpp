@@ -108,6 +108,12 @@ TEST(Mixture, ValidationNamesTheField) {
   EXPECT_NE(msg([] { Mixture::binary(1e-300, 1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.x1 = 1e-300 is outside"),
             std::string::npos);
   EXPECT_EQ(msg([] { Mixture::binary(6e-17, 1, 1, 0.2, 0.9, 0.9, 0.9); }), "no error");
+  EXPECT_NE(msg([] {
+              Mixture m = Mixture::binary(0.5, 1, 1, 0.2, 0.9, 0.9, 0.9);
+              m.fraction = {1e-300, 1.0};
+              m.validate();
+            }).find("mixture.fractions[1] = 1 is outside the allowed range (0, 1) when there are other species"),
+            std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, -1, 1, 0.2, 0.9, 0.9, 0.9); }).find("mixture.mass_ratio"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 0, 0.2, 0.9, 0.9, 0.9); }).find("mixture.size_ratio"), std::string::npos);
   EXPECT_NE(msg([] { Mixture::binary(0.5, 1, 1, 0.2, 1.1, 0.9, 0.9); }).find("mixture.alpha11 = 1.1"), std::string::npos);
