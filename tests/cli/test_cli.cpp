@@ -14,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "granmix/io/h5.hpp"
 #include "granmix_test_paths.hpp"
 
 namespace {
@@ -389,27 +390,6 @@ TEST(CliRun, OutputNamesAreTakenAsGiven) {
   }
 }
 
-namespace {
-/// A 1-D dataset of `file` read as doubles with the HDF5 C API (empty when missing).
-std::vector<double> read_column(const std::string& file, const std::string& path) {
-  std::vector<double> out;
-  const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return out;
-  const hid_t d = H5Dopen2(f, path.c_str(), H5P_DEFAULT);
-  if (d >= 0) {
-    const hid_t sp = H5Dget_space(d);
-    hsize_t n = 0;
-    if (H5Sget_simple_extent_ndims(sp) == 1) H5Sget_simple_extent_dims(sp, &n, nullptr);
-    out.resize(n);
-    if (n > 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, out.data()) < 0) out.clear();
-    H5Sclose(sp);
-    H5Dclose(d);
-  }
-  H5Fclose(f);
-  return out;
-}
-}  // namespace
-
 // granmix/replicates holds one row per replicate: its seed (run.seed + k), verdict, onset and
 // figures, consistent with the run's JSON (the count of unstable replicates; the mean T1/T2 and
 // cooling rate, to 1e-12 relative: the same numbers summed in another order). Box 1.04 L_vortex
@@ -419,11 +399,11 @@ TEST(CliRun, ReplicateTableHoldsEachReplicate) {
   std::remove(h5.c_str());
   const auto r = run("run " + write_scene("reps", kRunScene) + " --json --replicates 4 --set box.N=500 --set run.cpp=100 --out " + h5);
   ASSERT_EQ(r.status, 0) << r.out;
-  const auto seed = read_column(h5, "/granmix/replicates/seed");
+  const auto seed = granmix::io::h5_read_doubles(h5, "/granmix/replicates/seed");
   ASSERT_EQ(seed.size(), 4u);
   for (int k = 0; k < 4; ++k) EXPECT_EQ(seed[k], 3.0 + k);  // kRunScene's seed is 3
-  const auto unstable = read_column(h5, "/granmix/replicates/vortex_unstable");
-  const auto onset = read_column(h5, "/granmix/replicates/vortex_onset_cpp");
+  const auto unstable = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_unstable");
+  const auto onset = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_onset_cpp");
   ASSERT_EQ(unstable.size(), 4u);
   ASSERT_EQ(onset.size(), 4u);
   double n_unstable = 0;
@@ -434,12 +414,12 @@ TEST(CliRun, ReplicateTableHoldsEachReplicate) {
   }
   EXPECT_EQ(n_unstable, number_of(r.out, "unstable_replicates")) << r.out;
   for (const char* key : {"T1_over_T2", "cooling_rate_per_cpp"}) {
-    const auto v = read_column(h5, std::string("/granmix/replicates/") + key);
+    const auto v = granmix::io::h5_read_doubles(h5, std::string("/granmix/replicates/") + key);
     ASSERT_EQ(v.size(), 4u) << key;
     const double mean = (v[0] + v[1] + v[2] + v[3]) / 4.0;
     EXPECT_NEAR(mean, number_of(r.out, key), 1e-12 * std::abs(mean)) << key;
   }
-  for (const auto& x : read_column(h5, "/granmix/replicates/stopped")) EXPECT_EQ(x, 0.0);
+  for (const auto& x : granmix::io::h5_read_doubles(h5, "/granmix/replicates/stopped")) EXPECT_EQ(x, 0.0);
   std::remove(h5.c_str());
 }
 

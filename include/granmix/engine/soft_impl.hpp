@@ -689,8 +689,9 @@ class SoftEngine final : public SoftEngineBase {
       auto mi = [&](double d) { return d - L_ * std::floor(d / L_ + 0.5); };
       const double r = std::sqrt(std::pow(mi(s.x[i] - s.x[j]), 2) + std::pow(mi(s.y[i] - s.y[j]), 2) +
                                  std::pow(mi(s.z[i] - s.z[j]), 2));
-      if ((sig - r) * pairs_.inv_sigma_ref > best) {
-        best = (sig - r) * pairs_.inv_sigma_ref;
+      const double overlap = (sig - r) * pairs_.inv_sigma_ref;
+      if (overlap > best) {
+        best = overlap;
         pi = i;
         pj = j;
       }
