@@ -31,7 +31,8 @@ std::string num(double v) {
 /// Cells are dmax / k wide, k = 1, 2 or 3 (at most dmax / dmin), the k of the least expected
 /// work per query over the species (cells read + 2 x spheres met: measured, a sphere costs about
 /// two cells' reads). For a size ratio of 3 at x1 = 0.1 that is k = 3: a small sphere's query
-/// reads 125 cells holding ~30 spheres instead of 27 holding ~170 (2.1x faster at phi = 0.45);
+/// reads 125 cells holding ~30 spheres instead of 27 holding ~170 (with the minimum image below,
+/// 7.9 -> 3.8 s for N = 2000 at phi = 0.45 under the move sizes of that day);
 /// for a ratio of 2 with 90 % large spheres, k = 1 (k = 2 ran 1.8x slower). A box of fewer than
 /// 2 r + 1 cells per side for the widest reach, or more than ~4 cells per particle (a dilute
 /// box: phi = 1e-9 at N = 200 has L = 4700 sigma and would otherwise ask for L^3 cells), takes
