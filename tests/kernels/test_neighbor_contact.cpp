@@ -180,8 +180,11 @@ TEST(SoftKernels, ForcesEqualBruteForce) {
       const double n[3] = {r[0] / d, r[1] / d, r[2] / d};
       const double vn = (s.vx[i] - s.vx[j]) * n[0] + (s.vy[i] - s.vy[j]) * n[1] + (s.vz[i] - s.vz[j]) * n[2];
       // The same law as physics/spring_dashpot.hpp: spring + dashpot inside a contact, the
-      // dashpot share alone within |v_n| dt/2 outside, weighted by the step fraction.
-      const double w = granmix::physics::SpringDashpot::step_fraction(sig - d, vn, dt);
+      // dashpot share alone within |v_n| dt/2 outside, weighted by the step fraction, written out
+      // here independently of the engine's step_fraction(): the part of [t - dt/2, t + dt/2] in
+      // which the overlap sig - d - v_n (t' - t), extrapolated linearly, is positive.
+      const double span = std::abs(vn) * dt;
+      const double w = span > 0 ? std::min(1.0, std::max(0.0, 0.5 + (sig - d) / span)) : (sig - d > 0 ? 1.0 : 0.0);
       if (w <= 0) continue;
       const double F = w * ((d < sig ? k * (sig - d) : 0.0) - gamma[a][b] * vn);
       if (d >= sig) {
@@ -361,9 +364,17 @@ TEST(SoftKernels, GapOrderedPairListEqualsBruteForce) {
     return std::sqrt(rx * rx + ry * ry + rz * rz);
   };
   std::set<std::pair<int, int>> ref;
+  double mi_dev = 0;  // the kernels' minimum image against the test's own (floor-based) one
   for (int i = 0; i < s.N; ++i)
-    for (int j = i + 1; j < s.N; ++j)
-      if (r_of(i, j) < sigma(i, j) + skin) ref.insert({i, j});
+    for (int j = i + 1; j < s.N; ++j) {
+      const double r = r_of(i, j);
+      const double own = std::sqrt(std::pow(mi(hx[i] - hx[j], s.L), 2) + std::pow(mi(hy[i] - hy[j], s.L), 2) +
+                                   std::pow(mi(hz[i] - hz[j], s.L), 2));
+      mi_dev = std::max(mi_dev, std::abs(r - own));
+      if (r < sigma(i, j) + skin) ref.insert({i, j});
+    }
+  // both are x - L round(x / L) up to the rounding of that product (a few ulps of L)
+  EXPECT_LT(mi_dev, 1e-12 * s.L);
   ASSERT_EQ(static_cast<std::size_t>(list.total), ref.size());
   std::set<std::pair<int, int>> got;
   std::vector<int> bucket(list.total);
@@ -551,8 +562,9 @@ TEST(SoftKernels, TrajectoryEqualsSerial) {
   const auto sa = a.snapshot(), sb = b.snapshot();
   double err = 0;
   for (std::size_t i = 0; i < sa.size(); ++i)
-    err = std::max({err, std::abs(mi(sa.x[i] - sb.x[i], sa.L)), std::abs(sa.vx[i] - sb.vx[i]),
-                    std::abs(sa.vz[i] - sb.vz[i])});
+    err = std::max({err, std::abs(mi(sa.x[i] - sb.x[i], sa.L)), std::abs(mi(sa.y[i] - sb.y[i], sa.L)),
+                    std::abs(mi(sa.z[i] - sb.z[i], sa.L)), std::abs(sa.vx[i] - sb.vx[i]),
+                    std::abs(sa.vy[i] - sb.vy[i]), std::abs(sa.vz[i] - sb.vz[i])});
   // Forces are summed in the same (sorted) order on both backends; only the per-species kinetic
   // sums (a parallel reduction) differ in order, by ~1e-16 relative, which enters through the
   // rescaling factor. 1000 steps (~2 collisions per particle) amplify that to well below 1e-9.

@@ -2,6 +2,11 @@
 // TestExecSpace, the kernel run there, and the result compared with a plain host loop.
 #include <gtest/gtest.h>
 
+#include <cstdlib>
+#if defined(GRANMIX_TEST_BACKEND_OPENMP)
+#include <omp.h>
+#endif
+
 #include <cmath>
 #include <vector>
 
@@ -49,8 +54,20 @@ TEST(KernelReductions, KineticSumsMatchHostLoop) {
 TEST(KernelReductions, BackendIsTheRequestedOne) {
   // The executable must really run on the backend it is named after (OpenMP with 2 threads in CI).
   const int conc = static_cast<int>(TestExecSpace().concurrency());
-  EXPECT_GE(conc, 1);
 #if defined(GRANMIX_TEST_BACKEND_SERIAL)
   EXPECT_EQ(conc, 1);
+#elif defined(GRANMIX_TEST_BACKEND_OPENMP)
+  // ctest sets OMP_NUM_THREADS=2 (tests/CMakeLists.txt): the team must have exactly that many
+  // threads, so that the race-free paths (atomics, owner blocks) are exercised by two threads.
+  const char* v = std::getenv("OMP_NUM_THREADS");
+  if (v && *v) {
+    EXPECT_EQ(conc, std::atoi(v));
+  } else {
+    EXPECT_EQ(conc, omp_get_max_threads());
+  }
+#elif defined(GRANMIX_TEST_BACKEND_CUDA)
+  // A GPU's concurrency is its resident thread count (an H100: 132 SMs x 2048): at least one
+  // SM's 1024 threads on any CUDA device granmix supports (sm_80 and newer).
+  EXPECT_GE(conc, 1024);
 #endif
 }

@@ -147,7 +147,7 @@ TEST(EventEngineTwoBody, UnequalMassesAndSizes) {
     const auto sn = e.snapshot();
     EXPECT_NEAR(sn.vx[0], 0.55, kTol);
     EXPECT_NEAR(sn.vx[1], 1.35, kTol);
-    EXPECT_GE(e.min_gap(), -1e-9 * 1.5);
+    EXPECT_GE(e.min_gap(), -1e-9 * 1.5);  // the engine's overlap bound, 1e-9 sigma_12 (sigma_12 = 1.5 here)
   }
 }
 
@@ -164,7 +164,8 @@ TEST(EventEngineTwoBody, AcrossThePeriodicBoundary) {
   granmix::engine::EventEngine e(mix, es, rs, s);
   e.record_collisions(true);
   e.advance_collisions(1);
-  EXPECT_NEAR(e.collision_log()[0].time, 0.5, 1e-12);
+  ASSERT_EQ(e.collision_log().size(), 1u);
+  EXPECT_NEAR(e.collision_log()[0].time, 0.5, kTol);
   const auto sn = e.snapshot();
   EXPECT_NEAR(sn.vx[0], 0.0, kTol);
   EXPECT_NEAR(sn.vx[1], 1.0, kTol);

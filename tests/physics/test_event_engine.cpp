@@ -111,7 +111,7 @@ TEST(InitialState, NonOverlappingMaxwellianAtAllDensities) {
       n[s.species[i]] += 1;
       EXPECT_TRUE(s.x[i] >= 0 && s.x[i] < s.L);
     }
-    EXPECT_LT(std::abs(p[0]) / scale, 1e-12);
+    for (int d = 0; d < 3; ++d) EXPECT_LT(std::abs(p[d]) / scale, 1e-12) << "momentum component " << d;
     EXPECT_NEAR(ke[0] / (3 * n[0]), 1.0, 1e-12);
     EXPECT_NEAR(ke[1] / (3 * n[1]), 1.0, 1e-12);
   }
@@ -231,7 +231,9 @@ TEST(EventEngine, MomentumConservedAndNoOverlapBinaryRatio3) {
   EXPECT_GE(min_gap_over_sigma_brute(e.snapshot()), -kOverlapTol);
   const auto o = e.observe();
   EXPECT_NEAR(o.cpp, 50.0, 2.0 / 600);
-  EXPECT_NEAR(o.T, 1.0, 0.6);  // rescaled to stay within [0.5, 1] of the initial T
+  // rescaled whenever T falls below 1/16 of the initial T (event.hpp), back to it: T stays in [1/16, 1]
+  EXPECT_GE(o.T, 1.0 / 16.0 - 1e-9);
+  EXPECT_LE(o.T, 1.0 + 1e-9);
   EXPECT_LT(o.lnT_unscaled, -5.0);  // cooled by ~ exp(-50 * 0.12) unscaled
 }
 

@@ -38,8 +38,10 @@ granmix::engine::ReplicateResult run(const Mixture& m, const BoxCount& box, doub
 
 void elastic_rate(const Mixture& m, const char* name) {
   // N = 2000, 60 cpp after a 10 cpp skip, 2 replicates: 2 x 6e4 collisions. The rate is a count
-  // of nearly independent collisions, so its relative statistical error is ~1/sqrt(1.2e5) = 0.3 %
-  // (the replicate standard error printed below confirms it), well below the 2 % tolerance.
+  // of nearly independent collisions, so its relative statistical error is ~1/sqrt(1.2e5) = 0.3 %,
+  // well below the 2 % tolerance. The replicate standard error printed below, from 2 replicates and
+  // so itself uncertain by a factor ~2, was 0.24 % (mono) and 0.54 % (binary) on 2026-12-22: the
+  // 2 % bound is then 3.7 of the larger.
   // Systematic: BMCSL contact values are within ~0.5 % of simulation at phi = 0.2.
   const BoxCount box = granmix::core::box_for_count(m, 2000);
   const auto r = run(m, box, 70, 10, 2, 0);
@@ -114,7 +116,10 @@ void cooling(const Mixture& m, const granmix::theory::MixtureParams& tp, const c
   // dissipation per collision, and a collective flow carries kinetic energy proportional to mass, hence
   // T_heavy / T_light (here T1/T2, m1/m2 = 4) above the molecular-chaos value.
   EXPECT_NEAR(c.mean / pred.cooling_rate_per_cpp, 1.0, 0.03);
-  EXPECT_NEAR(g.mean / pred.T1_over_T2, 1.0, 0.03);
+  // One species has no temperature ratio to test (the run reports 1 and so does the theory).
+  if (m.species() > 1) {
+    EXPECT_NEAR(g.mean / pred.T1_over_T2, 1.0, 0.03);
+  }
 }
 }  // namespace
 

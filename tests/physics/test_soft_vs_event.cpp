@@ -52,16 +52,12 @@ double rel_err(const granmix::engine::MeanError& a, const granmix::engine::MeanE
 }
 }  // namespace
 
-TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree) {
-  // At the engine's default hardness (overlap 0.005, 50 steps per contact; README's run-time-against-
-  // error table: there, with 8 soft and 32 event replicates, cooling +0.02 +- 0.38 %, T1/T2 +0.04 +- 0.45 %).
-  // CI size: 4 replicates of each engine (~2.5 min wall on 2 threads, nearly all of it the soft engine). Per replicate the cooling rate
-  // scatters by ~1.1 % and T1/T2 by ~1.9 %, so at this size the standard error of a difference is
-  // ~0.6 % / ~1 %: the check is |difference| < 1.5 % + 3 standard errors of the difference.
-  // The full size (GRANMIX_FULL=1: 16 replicates, standard errors < 0.5 %) checks 1.5 % strictly.
-  const int R = full() ? 16 : 4;
+namespace {
+/// Soft against event engine at the default hardness with R replicates of each: cooling rate per
+/// cpp and T1/T2 within 1.5 % (+ `slack` expected standard errors of the difference).
+void compare_at_default_hardness(int R, bool strict) {
   const double overlap = granmix::core::EngineSettings{}.overlap;
-  ASSERT_EQ(overlap, 0.005);  // the default this comment and the README's table describe
+  ASSERT_EQ(overlap, 0.005);  // the default the comments and the README's table describe
   const Figures ev = run(scene("event", overlap, R));
   const Figures so = run(scene("soft", overlap, R));
   const double dc = rel(so.cooling, ev.cooling), dr = rel(so.ratio, ev.ratio);
@@ -70,12 +66,38 @@ TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree) {
               dc, ec, dr, er);
   std::printf("  event: cooling %.5f +- %.5f, T1/T2 %.4f +- %.4f\n", ev.cooling.mean, ev.cooling.stderr_, ev.ratio.mean,
               ev.ratio.stderr_);
-  const double slack_c = full() ? 0.0 : 3.0 * ec, slack_r = full() ? 0.0 : 3.0 * er;
-  if (full()) {
-    EXPECT_LT(ec, 0.005 * std::sqrt(2.0));  // each engine's standard error below 0.5 %
+  const double ec_expected = std::sqrt(2.0) * 0.011 / std::sqrt(static_cast<double>(R));
+  const double er_expected = std::sqrt(2.0) * 0.019 / std::sqrt(static_cast<double>(R));
+  EXPECT_LT(ec, 2.0 * ec_expected);
+  EXPECT_LT(er, 2.0 * er_expected);
+  if (strict) {  // each engine's standard error below 0.5 %
+    EXPECT_LT(ec, 0.005 * std::sqrt(2.0));
+    EXPECT_LT(er, 0.005 * std::sqrt(2.0));
   }
+  const double slack_c = strict ? 0.0 : 3.0 * ec_expected, slack_r = strict ? 0.0 : 3.0 * er_expected;
   EXPECT_LT(std::abs(dc), 0.015 + slack_c);
   EXPECT_LT(std::abs(dr), 0.015 + slack_r);
+}
+}  // namespace
+
+// At the engine's default hardness (overlap 0.005, 50 steps per contact; README's run-time-against-
+// error table: there, with 8 soft and 32 event replicates, cooling +0.02 +- 0.38 %, T1/T2 +0.04 +- 0.45 %).
+// Per replicate the cooling rate scatters by ~1.1 % and T1/T2 by ~1.9 % (measured: the event
+// engine's standard errors over 4 replicates, 0.57 % and 0.88 %, times sqrt(4)), so with R
+// replicates of each engine the standard error of a soft-minus-event difference is
+// sqrt(2) x 1.1 % / sqrt(R) and sqrt(2) x 1.9 % / sqrt(R). Both tests require the measured standard
+// errors to stay below twice those (a larger run-to-run scatter is a fault, e.g. replicates that
+// stop early or a temperature that does not settle).
+// CI size: 4 replicates of each engine (~10 s on 2 threads, nearly all of it the soft engine):
+// |difference| < 1.5 % + 3 expected standard errors (0.78 % and 1.34 %; fixed numbers, so a noisier
+// engine does not widen its own bound).
+TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree) { compare_at_default_hardness(4, false); }
+
+// The check at full size: 16 replicates (standard errors < 0.5 %), 1.5 % strictly. Measured
+// 2026-12-22: cooling -0.46 +- 0.29 %, T1/T2 +0.93 +- 0.63 % (40 s on 2 threads).
+TEST(SoftVsEvent, CoolingRateAndTemperatureRatioAgree_Full) {
+  if (!full()) GTEST_SKIP() << "set GRANMIX_FULL=1";
+  compare_at_default_hardness(16, true);
 }
 
 TEST(SoftVsEvent, DeviationFallsWithHardness_Full) {
@@ -88,8 +110,12 @@ TEST(SoftVsEvent, DeviationFallsWithHardness_Full) {
   const Figures soft = run(scene("soft", 0.05, R));
   const Figures hard = run(scene("soft", 0.005, R));
   const double ds = std::abs(rel(soft.cooling, ev.cooling)), dh = std::abs(rel(hard.cooling, ev.cooling));
-  std::printf("cooling deviation: overlap 0.05 %.4f, overlap 0.005 %.4f\n", ds, dh);
-  EXPECT_LT(dh, ds);
+  // the two deviations' standard errors combined as if independent (they share the event ensemble,
+  // whose error then counts twice: the bound errs on the strict side); 3 of them: a 0.1 % chance
+  // that noise alone orders them
+  const double e = std::hypot(rel_err(soft.cooling, ev.cooling), rel_err(hard.cooling, ev.cooling));
+  std::printf("cooling deviation: overlap 0.05 %.4f, overlap 0.005 %.4f (combined standard error %.4f)\n", ds, dh, e);
+  EXPECT_LT(dh + 3.0 * e, ds);
 }
 
 // Both engines' first record (cpp 0) is the state cooling starts from, after the elastic

@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <functional>
 
 #include "granmix/analysis/detector.hpp"
@@ -64,7 +65,7 @@ TEST(AnalysisDetector, GrowingLowestShellIsUnstableWithTheRightOnset) {
   EXPECT_FALSE(r.clusters());
 }
 
-TEST(AnalysisDetector, DominantButSaturatedIsStableAndFlagged) {
+TEST(AnalysisDetector, DominantSteadyPlateauIsStableAndNotSaturated) {
   auto perp = [](int i, double) { return i == 0 ? 50.0 : 1.0; };
   const auto r = ga::detect_vortex(series(300, perp, flat, 0.1, 3), ga::DetectorSettings{});
   EXPECT_EQ(r.verdict, ga::Verdict::stable);
@@ -81,8 +82,15 @@ TEST(AnalysisDetector, VortexThatGrewAndSaturatedIsUnstable) {
   EXPECT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
   EXPECT_TRUE(r.transverse.saturated);
   EXPECT_FALSE(r.transverse.growing);
-  // growth between the windows [20, 70] (mean of ln E ~ ln 1.5) and [250, 300] (ln 40): about 20 (30 % margin)
-  EXPECT_NEAR(r.transverse.growth_since_skip, 40 / 1.6, 0.3 * 25);
+  // growth between the first window after the transient, [20, 70] (noiseless mean of ln E: ln 1.445),
+  // and the final one, [250, 300] (ln 40): 27.7 without noise (computed below); with this seed
+  // 26.8 (printed). 10 % margin: the 10 % noise per record moves each window's mean ln E by
+  // 0.1 / sqrt(51) = 0.014, the ratio by ~2 % (1 standard error), so 10 % is 5 of them.
+  double noiseless = 0;
+  for (int c = 20; c < 70; ++c) noiseless += std::log(std::min(40.0, 1.0 + std::exp(0.08 * (c - 60)))) / 50.0;
+  noiseless = 40.0 / std::exp(noiseless);
+  std::printf("growth since the transient %.3f (noiseless %.3f)\n", r.transverse.growth_since_skip, noiseless);
+  EXPECT_NEAR(r.transverse.growth_since_skip, noiseless, 0.1 * noiseless);
   ASSERT_TRUE(r.vortex_onset_cpp.has_value());
   EXPECT_NEAR(*r.vortex_onset_cpp, 60 + std::log(2.0) / 0.08, 8.0);  // as above: noiseless 68.7 cpp
 }

@@ -49,17 +49,13 @@ Case make_case(const std::string& engine, double L_over_Lv, double cpp) {
   return c;
 }
 
-/// Run one replicate and record the lowest 4 shells every `every` cpp (no snapshots kept).
-/// Returns nullopt-like empty series (N = 0) when the engine kind is not available in this build.
+/// Run one replicate and record the lowest 4 shells every `every` cpp (no snapshots kept). Both
+/// engines are always built, so an engine that cannot be made is a failure (the exception
+/// propagates), not a skip.
 /// `zeta_direct` (optional): the run's cooling rate zeta0* = -(d ln T_unscaled / d tau) / 2 (tau = (1/2) int nu_H dt)
 /// measured from 20 cpp to the end, the direct value the relaxation fit's intercept is compared with.
 ga::ModeSeries record(const Case& c, std::uint64_t seed, double every, double* zeta_direct = nullptr) {
-  std::unique_ptr<granmix::engine::Engine> e;
-  try {
-    e = granmix::engine::make_engine(c.scene, c.box, seed);
-  } catch (const granmix::core::InputError&) {
-    return {};
-  }
+  const std::unique_ptr<granmix::engine::Engine> e = granmix::engine::make_engine(c.scene, c.box, seed);
   const ga::ModeRecorder rec(4, c.box.L, c.box.N);
   ga::ModeSeries s = rec.make_series();
   double t0 = -1, lnT0 = 0;
@@ -97,7 +93,6 @@ void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict
   std::string reasons;
   for (int k = 0; k < replicates; ++k) {
     const auto s = record(c, 7 + static_cast<std::uint64_t>(k), 1.0);
-    if (s.N == 0) GTEST_SKIP() << "engine \"" << engine << "\" not available in this build";
     const auto r = ga::detect_vortex(s, ga::DetectorSettings::from_scene(c.scene));
     std::printf("[%s L = %.2f L_vortex, N = %lld, %g cpp, seed %d] %s; onset %s\n", engine.c_str(), L_over_Lv,
                 static_cast<long long>(c.box.N), cpp, 7 + k, r.reason.c_str(),

@@ -169,6 +169,8 @@ TEST(AnalysisModes, ReducedUnitsFromTheoryMatchPredictionReducedK) {
   const auto u = ga::ReducedUnits::from_theory(mp, pr);
   // same formula, two implementations: 1e-12
   EXPECT_NEAR(u.reduced_k(0.7), pr.reduced_k(0.7 * u.sigma12), 1e-12);
-  // monodisperse Enskog mean free path 1 / (sqrt 2 pi n sigma^2 chi): 1e-9 (chi from the same BMCSL)
-  EXPECT_NEAR(u.mean_free_path, 1.0 / (std::sqrt(2.0) * kPi * pr.n * pr.chi(0, 0)), 1e-9);
+  // monodisperse Enskog mean free path 1 / (sqrt 2 pi n sigma^2 chi): the same expression in other
+  // code (chi from the same BMCSL), so equal to round-off: 1e-12 relative
+  const double lmfp = 1.0 / (std::sqrt(2.0) * kPi * pr.n * pr.chi(0, 0));
+  EXPECT_NEAR(u.mean_free_path, lmfp, 1e-12 * lmfp);
 }

@@ -4,6 +4,7 @@
 #include "granmix/core/error.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "granmix/analysis/spectra.hpp"
@@ -186,7 +187,8 @@ void check_uncorrelated(const std::vector<double>& mass, const std::vector<doubl
       const double mean = sum[i * F + f] / R;
       const double var = sum2[i * F + f] / R - mean * mean;
       const double se = std::sqrt(var / R);
-      // 4 standard errors (24 checks per gas: a false alarm has probability ~ 1e-3); the O(1/N) bias of the
+      // 4 standard errors (4 shells x (3 + species) fields: 16 checks for one species, 20 for two; a false
+      // alarm has probability ~ 20 x 6.3e-5 ~ 1e-3); the O(1/N) bias of the
       // V-subtracted normalisation (~1e-3) is far inside. se itself is ~0.03 for shell 1 (1/sqrt(6 R)).
       EXPECT_NEAR(mean, 1.0, 4 * se) << "shell " << i << " field " << f;
       EXPECT_LT(se, 0.1);
@@ -245,9 +247,13 @@ TEST(AnalysisSpectra, ParsevalHoldsForTheGriddedField) {
   ga::GridSpectrum grid(32);
   grid.compute(ga::ParticlesView::of(s));
   ASSERT_EQ(grid.parseval_real().size(), 6u);  // m v_a (3), number, two species
-  for (std::size_t f = 0; f < 6; ++f)
-    // FFT rounding ~ 1e-16 log2(M^3) per term; 1e-10 relative is a safe bound for 32^3 terms.
-    EXPECT_NEAR(grid.parseval_fourier()[f] / grid.parseval_real()[f], 1.0, 1e-10) << f;
+  for (std::size_t f = 0; f < 6; ++f) {
+    // Both sides are sums of 32^3 positive squares: their rounding is bounded by M^3 eps = 7.3e-12
+    // relative (the FFT's own, ~eps log2(M^3) per term, is far below). 1e-11 covers that bound.
+    std::printf("Parseval field %zu: Fourier / real - 1 = %.2e\n", f,
+                grid.parseval_fourier()[f] / grid.parseval_real()[f] - 1.0);
+    EXPECT_NEAR(grid.parseval_fourier()[f] / grid.parseval_real()[f], 1.0, 1e-11) << f;
+  }
 }
 
 TEST(AnalysisSpectra, GriddedUncorrelatedGasIsOneWithShotNoiseDeconvolution) {
@@ -262,6 +268,8 @@ TEST(AnalysisSpectra, GriddedUncorrelatedGasIsOneWithShotNoiseDeconvolution) {
     const double c = sp.count[i];
     // per shell: E_perp averages c exponentials of mean 1 (c/2 independent +- pairs x 2 polarisations), so its
     // sd is 1/sqrt(c); E_par and E_density sqrt(2/c). 6 sd per shell (about 220 shells x 3 checks).
+    // Below c = 36 (E_perp) and c = 72 (E_par, E_density) 6 sd exceed 1, so there only the upper
+    // side binds (a spectrum can not be negative); the pooled check below covers those shells too.
     if (c >= 24) {
       EXPECT_NEAR(sp.E_perp[i], 1.0, 6 / std::sqrt(c)) << sp.n2[i];
       EXPECT_NEAR(sp.E_par[i], 1.0, 6 * std::sqrt(2 / c)) << sp.n2[i];

@@ -241,8 +241,9 @@ TEST(EnskogDilute, CollisionalPartsVanish) {
         const Prediction r = predict(MixtureParams::binary(0.3, m1, s1, 1e-9, a));
         EXPECT_LT(r.eta_collisional_star / r.eta_kinetic_star, 1e-7);
         EXPECT_LT(r.kappa_star / r.eta_star, 1e-7);
-        EXPECT_LT(r.p_over_nT - 1.0, 1e-7);
-        EXPECT_LT(r.chi.maxCoeff() - 1.0, 1e-7);
+        EXPECT_LT(std::abs(r.p_over_nT - 1.0), 1e-7);
+        EXPECT_LT(std::abs(r.chi.maxCoeff() - 1.0), 1e-7);
+        EXPECT_LT(std::abs(r.chi.minCoeff() - 1.0), 1e-7);
       }
 }
 
@@ -698,6 +699,7 @@ TEST(EnskogValidation, EachPathThrowsNamingTheField) {
     MixtureParams p = ok;
     p.phi = 0.7;
     (void)predict(p);
+    ADD_FAILURE() << "no exception for phi = 0.7";
   } catch (const std::invalid_argument& e) {
     const std::string w = e.what();
     EXPECT_NE(w.find("0.7"), std::string::npos) << w;
