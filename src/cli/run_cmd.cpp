@@ -114,11 +114,6 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
-void put_mean(io::JsonObject& j, const std::string& key, const engine::MeanError& m, int R) {
-  j.num(key, m.mean);
-  if (R > 1) j.num(key + "_err", m.stderr_);
-}
-
 void write_series(io::H5Writer& w, const std::string& prefix, const engine::RunResult& r, int s) {
   const auto& ser = r.series;
   std::vector<double> t, cpp, tau, T, lnT, Ti, coll, vir, gap, tc, ev;
@@ -241,6 +236,77 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   const bool soft = sc.engine.kind == "soft";
   const engine::SoftStats st = r0.soft;
 
+  // The run's figures, in the order `--json` prints them; granmix/summary holds the same ones as
+  // attributes (numbers as doubles, NaN where the JSON has null, booleans 1/0), so the file says
+  // what the command said. A verdict exists only where the detector judged a replicate: with R > 1
+  // vortex_unstable is the paper's rule (any judged replicate unstable) and vortex_onset_cpp the
+  // earliest onset among them; vortex_reason and cluster_onset_cpp are the first replicate's.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  enum class Kind { number, integer, boolean };
+  struct Figure {
+    std::string key;
+    double value;
+    Kind kind;
+  };
+  std::vector<Figure> fig;
+  std::vector<std::pair<std::string, std::string>> words;
+  auto number = [&](const std::string& k, double v) { fig.push_back({k, v, Kind::number}); };
+  auto integer = [&](const std::string& k, double v) { fig.push_back({k, v, Kind::integer}); };
+  auto mean = [&](const std::string& k, const engine::MeanError& m) {
+    number(k, m.mean);
+    if (R > 1) number(k + "_err", m.stderr_);
+  };
+  words.push_back({"engine", sc.engine.kind});
+  integer("N", static_cast<double>(box.N));
+  number("L_over_sigma12", box.L_over_sigma_ref);
+  number("L_over_L_vortex", box.L_over_sigma_ref / th.L_vortex_over_sigma12);
+  number("phi_realised", box.phi_realised);
+  integer("replicates", R);
+  number("cpp", cpp_end);
+  number("tau", tau_end);
+  mean("collisions", S.collisions);
+  number("wall_seconds", wall);
+  mean("collisions_per_second", S.collisions_per_second);
+  mean("events_per_collision", S.events_per_collision);
+  mean("T1_over_T2", S.T1_over_T2);
+  mean("cooling_rate_per_cpp", S.cooling_rate_per_cpp);
+  mean("collision_rate_over_enskog", S.collision_rate_over_enskog);
+  number("theory_T1_over_T2", th.T1_over_T2);
+  number("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
+  number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+  integer("tc_elastic", r0.series.empty() ? 0.0 : static_cast<double>(r0.series.back().tc_elastic));
+  if (sc.analysis.vortex) {
+    double unstable = nan, onset = nan;
+    if (R == 1) {
+      if (r0.detector && r0.detector->verdict != analysis::Verdict::undetermined)
+        unstable = r0.detector->verdict == analysis::Verdict::unstable ? 1.0 : 0.0;
+      onset = r0.summary.vortex_onset_cpp;
+    } else {
+      // none judged (every replicate too short for the detector): no verdict, as for one replicate
+      if (S.judged > 0) unstable = S.unstable > 0 ? 1.0 : 0.0;
+      onset = S.earliest_onset_cpp;
+    }
+    fig.push_back({"vortex_unstable", unstable, Kind::boolean});
+    number("vortex_onset_cpp", onset);
+    integer("unstable_replicates", S.unstable);
+    integer("judged_replicates", S.judged);
+    if (r0.detector) words.push_back({"vortex_reason", r0.detector->reason});
+    number("cluster_onset_cpp", r0.detector && r0.detector->cluster_onset_cpp ? *r0.detector->cluster_onset_cpp : nan);
+  }
+  if (soft) {
+    integer("steps", static_cast<double>(st.steps));
+    number("particle_steps_per_second",
+           st.wall_seconds_stepping > 0 ? static_cast<double>(st.steps) * box.N / st.wall_seconds_stepping : 0.0);
+    number("max_overlap_over_sigma", st.max_overlap_over_sigma);
+    number("dt", st.dt);
+    integer("threads", st.threads);
+    words.push_back({"kokkos_backend", st.backend});
+  } else {
+    words.push_back({"simd", engine::resolve_event_simd(sc.engine.simd)});  // the pair-time loop that ran
+  }
+  if (!sc.output.file.empty()) words.push_back({"output", sc.output.file});
+  if (!error.empty()) words.push_back({"error", error});
+
   if (h5) {
     h5->scene(io::scene_to_toml(sc));
     std::vector<std::pair<std::string, double>> tv = {
@@ -249,18 +315,17 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
         {"p_over_nT", th.p_over_nT},         {"kc_perp", th.kc_perp},
         {"L_vortex_over_sigma12", th.L_vortex_over_sigma12}, {"cooling_rate_per_cpp", th.cooling_rate_per_cpp}};
     h5->attributes("granmix/theory", tv);
-    h5->attributes("granmix/summary",
-                   {{"N", static_cast<double>(box.N)},
-                    {"L_over_sigma12", box.L_over_sigma_ref},
-                    {"phi_realised", box.phi_realised},
-                    {"replicates", static_cast<double>(R)},
-                    {"T1_over_T2", S.T1_over_T2.mean},
-                    {"cooling_rate_per_cpp", S.cooling_rate_per_cpp.mean},
-                    {"collision_rate_over_enskog", S.collision_rate_over_enskog.mean},
-                    {"unstable_replicates", static_cast<double>(S.unstable)},
-                    {"judged_replicates", static_cast<double>(S.judged)},
-                    {"wall_seconds", wall}});
-    h5->string_attributes("granmix/summary", {{"engine", sc.engine.kind}, {"error", error}});
+    std::vector<std::pair<std::string, double>> sv;
+    for (const auto& f : fig) sv.push_back({f.key, f.value});
+    if (!sc.analysis.vortex) {  // (kept whatever the scene: the ensemble's counts)
+      sv.push_back({"unstable_replicates", static_cast<double>(S.unstable)});
+      sv.push_back({"judged_replicates", static_cast<double>(S.judged)});
+    }
+    h5->attributes("granmix/summary", sv);
+    // "error" is always present ("" when the run did not stop early), as before
+    std::vector<std::pair<std::string, std::string>> sw = words;
+    if (error.empty()) sw.push_back({"error", ""});
+    h5->string_attributes("granmix/summary", sw);
     write_series(*h5, "", r0, s);
     for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
     write_replicate_table(*h5, res);
@@ -270,56 +335,18 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   if (a.json) {
     io::JsonObject j;
     j.str("engine", sc.engine.kind);
-    j.integer("N", box.N);
-    j.num("L_over_sigma12", box.L_over_sigma_ref);
-    j.num("L_over_L_vortex", box.L_over_sigma_ref / th.L_vortex_over_sigma12);
-    j.num("phi_realised", box.phi_realised);
-    j.integer("replicates", R);
-    j.num("cpp", cpp_end);
-    j.num("tau", tau_end);
-    put_mean(j, "collisions", S.collisions, R);
-    j.num("wall_seconds", wall);
-    put_mean(j, "collisions_per_second", S.collisions_per_second, R);
-    put_mean(j, "events_per_collision", S.events_per_collision, R);
-    put_mean(j, "T1_over_T2", S.T1_over_T2, R);
-    put_mean(j, "cooling_rate_per_cpp", S.cooling_rate_per_cpp, R);
-    put_mean(j, "collision_rate_over_enskog", S.collision_rate_over_enskog, R);
-    j.num("theory_T1_over_T2", th.T1_over_T2);
-    j.num("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
-    j.num("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
-    j.integer("tc_elastic", r0.series.empty() ? 0 : static_cast<std::int64_t>(r0.series.back().tc_elastic));
-    if (sc.analysis.vortex) {
-      if (R == 1) {
-        if (r0.detector && r0.detector->verdict != analysis::Verdict::undetermined)
-          j.boolean("vortex_unstable", r0.detector->verdict == analysis::Verdict::unstable);
-        else
-          j.null("vortex_unstable");
-      } else {
-        j.boolean("vortex_unstable", S.unstable > 0);  // the paper's rule: any replicate unstable
-      }
-      if (std::isfinite(R == 1 ? r0.summary.vortex_onset_cpp : S.earliest_onset_cpp))
-        j.num("vortex_onset_cpp", R == 1 ? r0.summary.vortex_onset_cpp : S.earliest_onset_cpp);
+    for (const auto& f : fig) {
+      if (!std::isfinite(f.value))
+        j.null(f.key);
+      else if (f.kind == Kind::integer)
+        j.integer(f.key, static_cast<std::int64_t>(f.value));
+      else if (f.kind == Kind::boolean)
+        j.boolean(f.key, f.value != 0.0);
       else
-        j.null("vortex_onset_cpp");
-      j.integer("unstable_replicates", S.unstable);
-      if (r0.detector) j.str("vortex_reason", r0.detector->reason);
-      if (r0.detector && r0.detector->cluster_onset_cpp)
-        j.num("cluster_onset_cpp", *r0.detector->cluster_onset_cpp);
-      else
-        j.null("cluster_onset_cpp");
+        j.num(f.key, f.value);
     }
-    if (soft) {
-      j.integer("steps", static_cast<std::int64_t>(st.steps));
-      j.num("particle_steps_per_second",
-            st.wall_seconds_stepping > 0 ? static_cast<double>(st.steps) * box.N / st.wall_seconds_stepping : 0.0);
-      j.num("max_overlap_over_sigma", st.max_overlap_over_sigma);
-      j.num("dt", st.dt);
-      j.integer("threads", st.threads);
-      j.str("kokkos_backend", st.backend);
-    }
-    if (!soft) j.str("simd", engine::resolve_event_simd(sc.engine.simd));  // the pair-time loop that ran
-    if (!sc.output.file.empty()) j.str("output", sc.output.file);
-    if (!error.empty()) j.str("error", error);
+    for (const auto& w : words)
+      if (w.first != "engine") j.str(w.first, w.second);
     std::cout << j.str() << "\n";
   } else {
     std::cout << "granmix run: " << sc.engine.kind << " engine, N = " << box.N << ", L/sigma12 = " << fmt(box.L_over_sigma_ref)
@@ -339,6 +366,8 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     std::cout << "  " << std::left << std::setw(30) << "collisions per second" << fmt(S.collisions_per_second.mean, 3) << "\n";
     if (sc.analysis.vortex) {
       std::cout << "\n  vortex detector: " << S.unstable << " of " << R << " replicate(s) unstable";
+      if (S.judged < R)
+        std::cout << " (" << S.judged << " of " << R << " judged; a replicate too short for the detector has no verdict)";
       if (std::isfinite(S.earliest_onset_cpp)) std::cout << ", earliest onset at " << fmt(S.earliest_onset_cpp) << " cpp";
       std::cout << " (theory: " << (box.L_over_sigma_ref > th.L_vortex_over_sigma12 ? "unstable" : "stable")
                 << " at L/L_vortex = " << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << ")\n";

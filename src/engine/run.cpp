@@ -299,9 +299,15 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
     // it stopped inside an advance, past the last record, its state there is recorded too (a
     // sample, and the last snapshot for the output file), so the output ends where the run did.
     // After any other stop the state is what went wrong, and the records end before it.
+    // The sample and the snapshot are checked apart: an interrupt seen right after a sample (the
+    // loop's check) leaves the sample in place but the last snapshot behind it (before 2026-12-22
+    // the file of such a run held only the snapshot at 0 cpp, which `granmix spectrum` analysed).
     if (core::interrupted() && !r.series.empty()) {
       try {
-        if (e->observe().cpp > r.series.back().cpp) record_all(true, false, snaps);
+        const double now = e->observe().cpp;
+        const bool s_new = now > r.series.back().cpp;
+        const bool p_new = snaps && (r.snapshots.empty() || now > r.snapshots.back().cpp);
+        if (s_new || p_new) record_all(s_new, false, p_new);
       } catch (const std::exception&) {  // keep what was recorded before
       }
     }

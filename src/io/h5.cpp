@@ -329,4 +329,20 @@ std::string h5_read_string(const std::string& path, const std::string& dataset) 
   return out;
 }
 
+double h5_read_attribute(const std::string& path, const std::string& group, const std::string& name) {
+  Handle f(open_for_reading(path), H5Fclose);
+  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
+  Handle g(H5Oopen(f, group.c_str(), H5P_DEFAULT), H5Oclose);
+  if (!g.ok()) throw core::InputError(path + " has no group " + group);
+  if (H5Aexists(g, name.c_str()) <= 0) throw core::InputError(path + ": " + group + " has no attribute " + name);
+  Handle a(H5Aopen(g, name.c_str(), H5P_DEFAULT), H5Aclose);
+  Handle type(H5Aget_type(a), H5Tclose);
+  Handle space(H5Aget_space(a), H5Sclose);
+  double v = 0;
+  if (!a.ok() || H5Tget_class(type) != H5T_FLOAT || H5Sget_simple_extent_npoints(space) != 1 ||
+      H5Aread(a, H5T_NATIVE_DOUBLE, &v) < 0)
+    throw core::InputError(path + ": attribute " + name + " of " + group + " is not one number");
+  return v;
+}
+
 }  // namespace granmix::io

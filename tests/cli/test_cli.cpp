@@ -325,6 +325,15 @@ TEST(CliRun, InterruptWritesTheOutputSoFar) {
   EXPECT_NE(r.out.find("(output written up to there)"), std::string::npos) << r.out;
   const auto s = run("spectrum " + h5 + " --json");
   EXPECT_EQ(s.status, 0) << s.out;
+  // The last snapshot is the state where the run stopped, as the last sample is (the interrupt is
+  // seen right after a sample, with no snapshot due there: before 2026-12-22 the file then held
+  // only the snapshot at 0 cpp, and `spectrum` analysed the initial state).
+  const auto sample_cpp = granmix::io::h5_read_doubles(h5, "/observables/cpp/value");
+  const auto snap_cpp = granmix::io::h5_read_doubles(h5, "/particles/all/position/cpp");
+  ASSERT_FALSE(sample_cpp.empty());
+  ASSERT_FALSE(snap_cpp.empty());
+  EXPECT_GT(sample_cpp.back(), 0.0);
+  EXPECT_EQ(snap_cpp.back(), sample_cpp.back());
 }
 
 // An output file that cannot be written to the end (here a file-size limit, `ulimit -f 64` with
@@ -420,6 +429,25 @@ TEST(CliRun, ReplicateTableHoldsEachReplicate) {
     EXPECT_NEAR(mean, number_of(r.out, key), 1e-12 * std::abs(mean)) << key;
   }
   for (const auto& x : granmix::io::h5_read_doubles(h5, "/granmix/replicates/stopped")) EXPECT_EQ(x, 0.0);
+  std::remove(h5.c_str());
+}
+
+// The verdict of R > 1 replicates none of which the detector judged (each too short for its
+// windows: 50 cpp against skip_cpp + window_cpp = 70) is null, as it is for one replicate; before
+// 2026-12-22 it read false ("0 of 2 unstable"). granmix/summary holds the JSON's figures (NaN for
+// its nulls), not only a few of them.
+TEST(CliRun, UnjudgedReplicatesHaveNoVerdictAndTheSummaryHoldsTheFigures) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_unjudged.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("unjudged", kRunScene) + " --json --replicates 2 --set run.cpp=50 --out " + h5);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("\"vortex_unstable\": null"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\"vortex_onset_cpp\": null"), std::string::npos) << r.out;
+  EXPECT_EQ(number_of(r.out, "judged_replicates"), 0.0) << r.out;
+  EXPECT_TRUE(std::isnan(granmix::io::h5_read_attribute(h5, "/granmix/summary", "vortex_unstable")));
+  for (const char* key : {"cpp", "tau", "collisions", "T1_over_T2", "T1_over_T2_err", "cooling_rate_per_cpp_err",
+                          "collision_rate_over_enskog", "events_per_collision", "theory_L_vortex_over_sigma12"})
+    EXPECT_EQ(granmix::io::h5_read_attribute(h5, "/granmix/summary", key), number_of(r.out, key)) << key;
   std::remove(h5.c_str());
 }
 

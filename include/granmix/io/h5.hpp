@@ -55,5 +55,8 @@ class H5Writer {
 std::vector<double> h5_read_doubles(const std::string& path, const std::string& dataset, std::vector<std::size_t>* shape = nullptr);
 /// Read a string dataset (e.g. /granmix/scene).
 std::string h5_read_string(const std::string& path, const std::string& dataset);
+/// Read a scalar double attribute of a group (e.g. /granmix/summary, "cpp"). Throws core::InputError
+/// when the group or the attribute is missing or not a number.
+double h5_read_attribute(const std::string& path, const std::string& group, const std::string& name);
 
 }  // namespace granmix::io
