@@ -1484,10 +1484,12 @@ class EventEngine::Impl {
   }
   double min_gap_over_sigma() const { return min_gap_impl(true); }
 
+  /// The time of the dynamics without rescaling (Observables::time, Snapshot::time).
+  double unscaled_time() const { return t_unscaled_acc_ + std::exp(ln_scale_) * (now_ - t_at_scale_); }
+
   Observables observe() const {
     Observables o;
-    const double S = std::exp(ln_scale_);
-    o.time = t_unscaled_acc_ + S * (now_ - t_at_scale_);
+    o.time = unscaled_time();
     o.cpp = 2.0 * static_cast<double>(ncoll_) / N_;
     o.tau = tau_ + 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     double P[3] = {0, 0, 0}, M = 0;
@@ -1523,7 +1525,7 @@ class EventEngine::Impl {
   core::Snapshot snapshot() const {
     core::Snapshot sn;
     sn.L = L_;
-    sn.time = clock_base_ + now_;
+    sn.time = unscaled_time();
     sn.cpp = 2.0 * static_cast<double>(ncoll_) / N_;
     sn.tau = tau_ + 0.5 * nuH_coef_ * sqrtT_ * (now_ - t_tau_);
     sn.x.resize(N_); sn.y.resize(N_); sn.z.resize(N_);

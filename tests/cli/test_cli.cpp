@@ -451,6 +451,45 @@ TEST(CliRun, UnjudgedReplicatesHaveNoVerdictAndTheSummaryHoldsTheFigures) {
   std::remove(h5.c_str());
 }
 
+// Every `time` dataset of one file is the same clock, the time of the dynamics without rescaling
+// (README, Outputs): the samples', the mode records' and the snapshots' agree where their cpp
+// agree. Before 2026-12-22 the mode records and snapshots held the engine's rescaled clock, which
+// parts from it at the first rescale (here ~25 cpp: at 50 cpp 24.22 against 60.74). Both engines.
+TEST(CliRun, AllTimeDatasetsAreTheUnscaledClock) {
+  for (const char* engine : {"event", "soft"}) {
+    const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_clock_" + engine + ".h5";
+    std::remove(h5.c_str());
+    const auto r = run("run " + write_scene("clock", kRunScene) + " --quiet --engine " + engine +
+                       " --set run.cpp=50 --set box.N=300 --set output.snapshots_every_cpp=10 --out " + h5);
+    ASSERT_EQ(r.status, 0) << r.out;
+    const auto cpp = granmix::io::h5_read_doubles(h5, "/observables/cpp/value");
+    const auto t = granmix::io::h5_read_doubles(h5, "/observables/cpp/time");
+    const auto lnT = granmix::io::h5_read_doubles(h5, "/observables/ln_temperature_unscaled/value");
+    ASSERT_EQ(cpp.size(), t.size());
+    ASSERT_LT(lnT.back(), std::log(1.0 / 16.0)) << engine << ": the run must have rescaled";
+    auto time_at = [&](double c) {  // the samples' time at cpp c (samples every 1 cpp: c is one of them)
+      for (std::size_t k = 0; k < cpp.size(); ++k)
+        if (std::abs(cpp[k] - c) < 1e-9) return t[k];
+      return std::numeric_limits<double>::quiet_NaN();
+    };
+    int compared = 0;
+    for (const char* group : {"/observables/modes/cpp", "/particles/all/position"}) {
+      const auto c = granmix::io::h5_read_doubles(h5, std::string(group) + (group[1] == 'o' ? "/value" : "/cpp"));
+      const auto tt = granmix::io::h5_read_doubles(h5, std::string(group) + "/time");
+      ASSERT_EQ(c.size(), tt.size()) << group;
+      for (std::size_t k = 0; k < c.size(); ++k) {
+        const double ts = time_at(c[k]);
+        if (std::isnan(ts)) continue;
+        // the same clock read at the same state: equal but for the last bits of its sum
+        EXPECT_NEAR(tt[k], ts, 1e-12 * std::max(1.0, ts)) << engine << " " << group << " at " << c[k] << " cpp";
+        ++compared;
+      }
+    }
+    EXPECT_GE(compared, 10) << engine;  // snapshots at 0, 10, ..., 50 and the mode records
+    std::remove(h5.c_str());
+  }
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;

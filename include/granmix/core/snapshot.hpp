@@ -9,7 +9,7 @@ namespace granmix::core {
 
 struct Snapshot {
   double L = 0;          ///< cubic box side
-  double time = 0;       ///< engine time (rescaled clock when velocities are rescaled)
+  double time = 0;       ///< time of the dynamics without rescaling (as engine::Observables::time)
   double cpp = 0;        ///< collisions per particle so far (2 x collisions / N)
   double tau = 0;        ///< the paper's tau = (1/2) int nu_H dt of the unscaled dynamics
   std::vector<double> x, y, z;     ///< positions, size N

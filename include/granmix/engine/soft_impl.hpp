@@ -169,7 +169,7 @@ class SoftEngine final : public SoftEngineBase {
     core::Snapshot s;
     s.L = L_;
     const auto st = host_state();
-    s.time = st[SoftState::kTime];
+    s.time = st[SoftState::kTimeUnscaled];  // as Observables::time (the clock of the unscaled dynamics)
     s.tau = st[SoftState::kTau];
     s.cpp = observe().cpp;
     // Back to the original particle order; velocities completed to full step (v + a v_offset_).
@@ -259,7 +259,7 @@ class SoftEngine final : public SoftEngineBase {
     }
     const auto th = analysis::thermal_state_from_sums(scene_.mixture.mass, Ni, mv2, mv);
     const auto st = host_state();
-    return recorder.record(modes, th.T, th.norm, st[SoftState::kTime], cpp_now(), st[SoftState::kTau]);
+    return recorder.record(modes, th.T, th.norm, st[SoftState::kTimeUnscaled], cpp_now(), st[SoftState::kTau]);
   }
 
   double dt() const { return dt_; }
