@@ -114,6 +114,71 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
+/// A command's figures in the order `--json` prints them; granmix/summary holds the same ones as
+/// attributes (numbers as doubles, NaN where the JSON has null, booleans 1/0; strings as string
+/// attributes), so the file says what the command said.
+class Figures {
+ public:
+  void number(const std::string& k, double v) { e_.push_back({k, v, {}, Kind::number}); }
+  void integer(const std::string& k, double v) { e_.push_back({k, v, {}, Kind::integer}); }
+  /// 1 true, 0 false, NaN null
+  void boolean(const std::string& k, double v) { e_.push_back({k, v, {}, Kind::boolean}); }
+  void text(const std::string& k, const std::string& v) { e_.push_back({k, 0.0, v, Kind::text}); }
+  /// The mean and, for more than one replicate, its standard error as `<k>_err`.
+  void mean(const std::string& k, const engine::MeanError& m, int R) {
+    number(k, m.mean);
+    if (R > 1) number(k + "_err", m.stderr_);
+  }
+  void to_json(io::JsonObject& j) const {
+    for (const auto& f : e_) {
+      if (f.kind == Kind::text)
+        j.str(f.key, f.text);
+      else if (!std::isfinite(f.value))
+        j.null(f.key);
+      else if (f.kind == Kind::integer)
+        j.integer(f.key, static_cast<std::int64_t>(f.value));
+      else if (f.kind == Kind::boolean)
+        j.boolean(f.key, f.value != 0.0);
+      else
+        j.num(f.key, f.value);
+    }
+  }
+  void to_attributes(io::H5Writer& w, const std::string& group) const {
+    std::vector<std::pair<std::string, double>> nums;
+    std::vector<std::pair<std::string, std::string>> texts;
+    for (const auto& f : e_) {
+      if (f.kind == Kind::text)
+        texts.push_back({f.key, f.text});
+      else
+        nums.push_back({f.key, f.value});
+    }
+    w.attributes(group, nums);
+    w.string_attributes(group, texts);
+  }
+
+ private:
+  enum class Kind { number, integer, boolean, text };
+  struct Entry {
+    std::string key;
+    double value;
+    std::string text;
+    Kind kind;
+  };
+  std::vector<Entry> e_;
+};
+
+/// The Enskog prediction's figures as granmix/theory attributes.
+void write_theory(io::H5Writer& w, const theory::Prediction& th) {
+  w.attributes("granmix/theory", {{"T1_over_T2", th.T1_over_T2},
+                                  {"zeta0_star", th.zeta0_star},
+                                  {"eta_star", th.eta_star},
+                                  {"kappa_star", th.kappa_star},
+                                  {"p_over_nT", th.p_over_nT},
+                                  {"kc_perp", th.kc_perp},
+                                  {"L_vortex_over_sigma12", th.L_vortex_over_sigma12},
+                                  {"cooling_rate_per_cpp", th.cooling_rate_per_cpp}});
+}
+
 void write_series(io::H5Writer& w, const std::string& prefix, const engine::RunResult& r, int s) {
   const auto& ser = r.series;
   std::vector<double> t, cpp, tau, T, lnT, Ti, coll, vir, gap, tc, ev;
@@ -165,6 +230,29 @@ void write_series(io::H5Writer& w, const std::string& prefix, const engine::RunR
     w.observable(prefix + "modes/E_par", mt, epa, sh);
     w.observable(prefix + "modes/E_density", mt, ed, sh);
     w.observable(prefix + "modes/shells", std::vector<double>(shells.size(), 0.0), shells);
+    // the scaled transverse amplitudes the relaxation fit correlates (ModeRecord::w_perp), real and
+    // imaginary parts interleaved: [T][2 x (2 polarisations x V vectors)], and the vectors (n_x,
+    // n_y, n_z per row, shell by shell, in units of 2 pi / L)
+    const std::size_t nw = recs.front().w_perp.size();
+    bool same = nw > 0;
+    for (const auto& m : recs) same = same && m.w_perp.size() == nw;
+    if (same) {
+      std::vector<double> wp;
+      wp.reserve(2 * nw * recs.size());
+      for (const auto& m : recs)
+        for (const auto& c : m.w_perp) {
+          wp.push_back(c.real());
+          wp.push_back(c.imag());
+        }
+      w.observable(prefix + "modes/w_perp", mt, wp, static_cast<int>(2 * nw));
+      std::vector<double> vec;
+      for (const auto& v : r.modes.vectors) {
+        vec.push_back(v.nx);
+        vec.push_back(v.ny);
+        vec.push_back(v.nz);
+      }
+      w.observable(prefix + "modes/vectors", std::vector<double>(r.modes.vectors.size(), 0.0), vec, 3);
+    }
   }
 }
 
@@ -236,45 +324,31 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   const bool soft = sc.engine.kind == "soft";
   const engine::SoftStats st = r0.soft;
 
-  // The run's figures, in the order `--json` prints them; granmix/summary holds the same ones as
-  // attributes (numbers as doubles, NaN where the JSON has null, booleans 1/0), so the file says
-  // what the command said. A verdict exists only where the detector judged a replicate: with R > 1
-  // vortex_unstable is the paper's rule (any judged replicate unstable) and vortex_onset_cpp the
-  // earliest onset among them; vortex_reason and cluster_onset_cpp are the first replicate's.
+  // The run's figures (Figures: the JSON and granmix/summary). A verdict exists only where the
+  // detector judged a replicate: with R > 1 vortex_unstable is the paper's rule (any judged
+  // replicate unstable) and vortex_onset_cpp the earliest onset among them; vortex_reason and
+  // cluster_onset_cpp are the first replicate's.
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  enum class Kind { number, integer, boolean };
-  struct Figure {
-    std::string key;
-    double value;
-    Kind kind;
-  };
-  std::vector<Figure> fig;
-  std::vector<std::pair<std::string, std::string>> words;
-  auto number = [&](const std::string& k, double v) { fig.push_back({k, v, Kind::number}); };
-  auto integer = [&](const std::string& k, double v) { fig.push_back({k, v, Kind::integer}); };
-  auto mean = [&](const std::string& k, const engine::MeanError& m) {
-    number(k, m.mean);
-    if (R > 1) number(k + "_err", m.stderr_);
-  };
-  words.push_back({"engine", sc.engine.kind});
-  integer("N", static_cast<double>(box.N));
-  number("L_over_sigma12", box.L_over_sigma_ref);
-  number("L_over_L_vortex", box.L_over_sigma_ref / th.L_vortex_over_sigma12);
-  number("phi_realised", box.phi_realised);
-  integer("replicates", R);
-  number("cpp", cpp_end);
-  number("tau", tau_end);
-  mean("collisions", S.collisions);
-  number("wall_seconds", wall);
-  mean("collisions_per_second", S.collisions_per_second);
-  mean("events_per_collision", S.events_per_collision);
-  mean("T1_over_T2", S.T1_over_T2);
-  mean("cooling_rate_per_cpp", S.cooling_rate_per_cpp);
-  mean("collision_rate_over_enskog", S.collision_rate_over_enskog);
-  number("theory_T1_over_T2", th.T1_over_T2);
-  number("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
-  number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
-  integer("tc_elastic", r0.series.empty() ? 0.0 : static_cast<double>(r0.series.back().tc_elastic));
+  Figures fig;
+  fig.text("engine", sc.engine.kind);
+  fig.integer("N", static_cast<double>(box.N));
+  fig.number("L_over_sigma12", box.L_over_sigma_ref);
+  fig.number("L_over_L_vortex", box.L_over_sigma_ref / th.L_vortex_over_sigma12);
+  fig.number("phi_realised", box.phi_realised);
+  fig.integer("replicates", R);
+  fig.number("cpp", cpp_end);
+  fig.number("tau", tau_end);
+  fig.mean("collisions", S.collisions, R);
+  fig.number("wall_seconds", wall);
+  fig.mean("collisions_per_second", S.collisions_per_second, R);
+  fig.mean("events_per_collision", S.events_per_collision, R);
+  fig.mean("T1_over_T2", S.T1_over_T2, R);
+  fig.mean("cooling_rate_per_cpp", S.cooling_rate_per_cpp, R);
+  fig.mean("collision_rate_over_enskog", S.collision_rate_over_enskog, R);
+  fig.number("theory_T1_over_T2", th.T1_over_T2);
+  fig.number("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
+  fig.number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+  fig.integer("tc_elastic", r0.series.empty() ? 0.0 : static_cast<double>(r0.series.back().tc_elastic));
   if (sc.analysis.vortex) {
     double unstable = nan, onset = nan;
     if (R == 1) {
@@ -286,46 +360,37 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
       if (S.judged > 0) unstable = S.unstable > 0 ? 1.0 : 0.0;
       onset = S.earliest_onset_cpp;
     }
-    fig.push_back({"vortex_unstable", unstable, Kind::boolean});
-    number("vortex_onset_cpp", onset);
-    integer("unstable_replicates", S.unstable);
-    integer("judged_replicates", S.judged);
-    if (r0.detector) words.push_back({"vortex_reason", r0.detector->reason});
-    number("cluster_onset_cpp", r0.detector && r0.detector->cluster_onset_cpp ? *r0.detector->cluster_onset_cpp : nan);
+    fig.boolean("vortex_unstable", unstable);
+    fig.number("vortex_onset_cpp", onset);
+    fig.integer("unstable_replicates", S.unstable);
+    fig.integer("judged_replicates", S.judged);
+    if (r0.detector) fig.text("vortex_reason", r0.detector->reason);
+    fig.number("cluster_onset_cpp",
+               r0.detector && r0.detector->cluster_onset_cpp ? *r0.detector->cluster_onset_cpp : nan);
   }
   if (soft) {
-    integer("steps", static_cast<double>(st.steps));
-    number("particle_steps_per_second",
-           st.wall_seconds_stepping > 0 ? static_cast<double>(st.steps) * box.N / st.wall_seconds_stepping : 0.0);
-    number("max_overlap_over_sigma", st.max_overlap_over_sigma);
-    number("dt", st.dt);
-    integer("threads", st.threads);
-    words.push_back({"kokkos_backend", st.backend});
+    fig.integer("steps", static_cast<double>(st.steps));
+    fig.number("particle_steps_per_second",
+               st.wall_seconds_stepping > 0 ? static_cast<double>(st.steps) * box.N / st.wall_seconds_stepping : 0.0);
+    fig.number("max_overlap_over_sigma", st.max_overlap_over_sigma);
+    fig.number("dt", st.dt);
+    fig.integer("threads", st.threads);
+    fig.text("kokkos_backend", st.backend);
   } else {
-    words.push_back({"simd", engine::resolve_event_simd(sc.engine.simd)});  // the pair-time loop that ran
+    fig.text("simd", engine::resolve_event_simd(sc.engine.simd));  // the pair-time loop that ran
   }
-  if (!sc.output.file.empty()) words.push_back({"output", sc.output.file});
-  if (!error.empty()) words.push_back({"error", error});
+  if (!sc.output.file.empty()) fig.text("output", sc.output.file);
+  if (!error.empty()) fig.text("error", error);
 
   if (h5) {
     h5->scene(io::scene_to_toml(sc));
-    std::vector<std::pair<std::string, double>> tv = {
-        {"T1_over_T2", th.T1_over_T2},       {"zeta0_star", th.zeta0_star},
-        {"eta_star", th.eta_star},           {"kappa_star", th.kappa_star},
-        {"p_over_nT", th.p_over_nT},         {"kc_perp", th.kc_perp},
-        {"L_vortex_over_sigma12", th.L_vortex_over_sigma12}, {"cooling_rate_per_cpp", th.cooling_rate_per_cpp}};
-    h5->attributes("granmix/theory", tv);
-    std::vector<std::pair<std::string, double>> sv;
-    for (const auto& f : fig) sv.push_back({f.key, f.value});
-    if (!sc.analysis.vortex) {  // (kept whatever the scene: the ensemble's counts)
-      sv.push_back({"unstable_replicates", static_cast<double>(S.unstable)});
-      sv.push_back({"judged_replicates", static_cast<double>(S.judged)});
-    }
-    h5->attributes("granmix/summary", sv);
-    // "error" is always present ("" when the run did not stop early), as before
-    std::vector<std::pair<std::string, std::string>> sw = words;
-    if (error.empty()) sw.push_back({"error", ""});
-    h5->string_attributes("granmix/summary", sw);
+    write_theory(*h5, th);
+    fig.to_attributes(*h5, "granmix/summary");
+    if (!sc.analysis.vortex)  // the ensemble's counts, whatever the scene
+      h5->attributes("granmix/summary", {{"unstable_replicates", static_cast<double>(S.unstable)},
+                                         {"judged_replicates", static_cast<double>(S.judged)}});
+    // "error" is always present: "" when the run did not stop early
+    if (error.empty()) h5->string_attributes("granmix/summary", {{"error", ""}});
     write_series(*h5, "", r0, s);
     for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
     write_replicate_table(*h5, res);
@@ -334,19 +399,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
 
   if (a.json) {
     io::JsonObject j;
-    j.str("engine", sc.engine.kind);
-    for (const auto& f : fig) {
-      if (!std::isfinite(f.value))
-        j.null(f.key);
-      else if (f.kind == Kind::integer)
-        j.integer(f.key, static_cast<std::int64_t>(f.value));
-      else if (f.kind == Kind::boolean)
-        j.boolean(f.key, f.value != 0.0);
-      else
-        j.num(f.key, f.value);
-    }
-    for (const auto& w : words)
-      if (w.first != "engine") j.str(w.first, w.second);
+    fig.to_json(j);
     std::cout << j.str() << "\n";
   } else {
     std::cout << "granmix run: " << sc.engine.kind << " engine, N = " << box.N << ", L/sigma12 = " << fmt(box.L_over_sigma_ref)
@@ -577,6 +630,9 @@ int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   engine::RunOptions opt;
   opt.progress = [&progress](int r, double c, double t) { progress(r, c, t); };
   opt.rethrow = false;
+  opt.keep_snapshots = !sc.output.file.empty();
+  std::unique_ptr<io::H5Writer> h5;
+  if (!sc.output.file.empty()) h5 = std::make_unique<io::H5Writer>(sc.output.file);  // fail before running
   engine::ReplicateResult res = engine::run_replicates(sc, box, opt);
   const std::string stop = first_stop(res);
   if (!stop.empty()) {
@@ -614,42 +670,82 @@ int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   // a shell's rate is measured when enough lags stay above the noise (else fit_relaxation notes why)
   auto measured = [&](const analysis::ShellRate& sr) { return sr.fit_lags >= rs.min_fit_lags; };
   auto shell_rate = [&](const analysis::ShellRate& sr, double v) { return measured(sr) ? v : nan; };
+  Figures fig;
+  fig.text("engine", sc.engine.kind);
+  fig.integer("N", static_cast<double>(box.N));
+  fig.number("L_over_sigma12", box.L_over_sigma_ref);
+  fig.integer("replicates", R);
+  if (!stop.empty()) fig.text("error", stop);
+  fig.boolean("valid", fit.valid ? 1.0 : 0.0);
+  fig.text("note", fit.note);
+  fig.number("zeta0_star", free_fit(fit.zeta0_star));
+  fig.number("zeta0_star_err", free_fit(fit.zeta0_error));
+  fig.number("eta_star", free_fit(fit.eta_star));
+  fig.number("eta_star_err", free_fit(fit.eta_error));
+  fig.number("kc_perp", free_fit(fit.kc));
+  fig.number("kc_perp_err", free_fit(fit.kc_error));
+  fig.number("L_vortex_over_sigma12", free_fit(fit.L_vortex_over_sigma12));
+  fig.number("L_vortex_over_sigma12_err", free_fit(fit.L_vortex_error));
+  fig.number("zeta0_star_direct", zeta_direct);
+  fig.number("zeta0_star_direct_err", zeta_direct_err);
+  fig.boolean("fixed_zeta0_valid", fixed.valid ? 1.0 : 0.0);
+  fig.number("eta_star_fixed_zeta0", fixed_fit(fixed.eta_star));
+  fig.number("eta_star_fixed_zeta0_err", fixed_fit(fixed.eta_error));
+  fig.number("L_vortex_over_sigma12_fixed_zeta0", fixed_fit(fixed.L_vortex_over_sigma12));
+  fig.number("L_vortex_over_sigma12_fixed_zeta0_err", fixed_fit(fixed.L_vortex_error));
+  fig.number("theory_zeta0_star", th.zeta0_star);
+  fig.number("theory_eta_star", th.eta_star);
+  fig.number("theory_kc_perp", th.kc_perp);
+  fig.number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+  fig.number("cooling_rate_per_cpp", S.cooling_rate_per_cpp.mean);
+  fig.number("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
+  std::vector<double> n2, rate, err;
+  for (const auto& sr : fit.shells) {
+    n2.push_back(sr.n2);
+    rate.push_back(shell_rate(sr, sr.rate));
+    err.push_back(shell_rate(sr, sr.rate_error));
+  }
+  if (h5) {
+    // the layout of `granmix run` (the replicates fitted: those that finished), the fit's figures
+    // in granmix/summary, and granmix/relaxation: one row per shell, and each shell's normalised
+    // transverse autocorrelation against the lag (the curve its rate was fitted to)
+    h5->scene(io::scene_to_toml(sc));
+    write_theory(*h5, th);
+    fig.to_attributes(*h5, "granmix/summary");
+    if (stop.empty()) h5->string_attributes("granmix/summary", {{"error", ""}});
+    const int s = sc.mixture.species();
+    write_series(*h5, "", res.runs.front(), s);
+    for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
+    write_replicate_table(*h5, res);
+    h5->snapshots(res.runs.front().snapshots);
+    std::vector<double> kr, kl, used, lags, first, last, theory_rate;
+    for (const auto& sr : fit.shells) {
+      kr.push_back(sr.k_reduced);
+      kl.push_back(sr.k_mfp);
+      used.push_back(sr.used ? 1.0 : 0.0);
+      lags.push_back(sr.fit_lags);
+      first.push_back(shell_rate(sr, sr.fit_first_lag_tau));
+      last.push_back(shell_rate(sr, sr.fit_last_lag_tau));
+      theory_rate.push_back(th.s_perp(sr.k_reduced));
+    }
+    h5->columns("granmix/relaxation", {{"shell_n2", n2},
+                                       {"k_reduced", kr},
+                                       {"k_mfp", kl},
+                                       {"s_perp", rate},
+                                       {"s_perp_err", err},
+                                       {"theory_s_perp", theory_rate},
+                                       {"used", used},
+                                       {"fit_lags", lags},
+                                       {"fit_first_lag_tau", first},
+                                       {"fit_last_lag_tau", last}});
+    for (const auto& sr : fit.shells)
+      if (!sr.lag_tau.empty())
+        h5->columns("granmix/relaxation/shell_" + std::to_string(sr.n2),
+                    {{"lag_tau", sr.lag_tau}, {"c", sr.c}, {"c_error", sr.c_error}});
+  }
   if (a.json) {
     io::JsonObject j;
-    j.str("engine", sc.engine.kind);
-    j.integer("N", box.N);
-    j.num("L_over_sigma12", box.L_over_sigma_ref);
-    j.integer("replicates", R);
-    if (!stop.empty()) j.str("error", stop);
-    j.boolean("valid", fit.valid);
-    j.str("note", fit.note);
-    j.num("zeta0_star", free_fit(fit.zeta0_star));
-    j.num("zeta0_star_err", free_fit(fit.zeta0_error));
-    j.num("eta_star", free_fit(fit.eta_star));
-    j.num("eta_star_err", free_fit(fit.eta_error));
-    j.num("kc_perp", free_fit(fit.kc));
-    j.num("kc_perp_err", free_fit(fit.kc_error));
-    j.num("L_vortex_over_sigma12", free_fit(fit.L_vortex_over_sigma12));
-    j.num("L_vortex_over_sigma12_err", free_fit(fit.L_vortex_error));
-    j.num("zeta0_star_direct", zeta_direct);
-    j.num("zeta0_star_direct_err", zeta_direct_err);
-    j.boolean("fixed_zeta0_valid", fixed.valid);
-    j.num("eta_star_fixed_zeta0", fixed_fit(fixed.eta_star));
-    j.num("eta_star_fixed_zeta0_err", fixed_fit(fixed.eta_error));
-    j.num("L_vortex_over_sigma12_fixed_zeta0", fixed_fit(fixed.L_vortex_over_sigma12));
-    j.num("L_vortex_over_sigma12_fixed_zeta0_err", fixed_fit(fixed.L_vortex_error));
-    j.num("theory_zeta0_star", th.zeta0_star);
-    j.num("theory_eta_star", th.eta_star);
-    j.num("theory_kc_perp", th.kc_perp);
-    j.num("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
-    j.num("cooling_rate_per_cpp", S.cooling_rate_per_cpp.mean);
-    j.num("theory_cooling_rate_per_cpp", th.cooling_rate_per_cpp);
-    std::vector<double> n2, rate, err;
-    for (const auto& sr : fit.shells) {
-      n2.push_back(sr.n2);
-      rate.push_back(shell_rate(sr, sr.rate));
-      err.push_back(shell_rate(sr, sr.rate_error));
-    }
+    fig.to_json(j);
     j.array("shell_n2", n2);
     j.array("s_perp", rate);
     j.array("s_perp_err", err);
@@ -685,6 +781,7 @@ int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   } else {
     std::cout << "  fit not valid: " << fixed.note << "\n";
   }
+  if (h5) std::cout << "\n  output: " << sc.output.file << "\n";
   return interrupted_exit(stop, R);
 }
 

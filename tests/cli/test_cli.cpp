@@ -728,6 +728,45 @@ TEST(CliModes, PrintsMeasuredBesideTheory) {
 // A free fit that is not valid (scenes/monodisperse.toml's system, 4 runs of 60 cpp: fewer than
 // two shells usable) and shells whose rate was not measured print "n/a" and JSON null, not the
 // fit's zeros (before 2026-12-22: "zeta0* 0 +- 0"); the fit with the direct cooling rate stays.
+// `modes --out` (and output.file) writes the run's layout for the replicates fitted, the fit's
+// figures as granmix/summary attributes, the per-shell rates and autocorrelations under
+// granmix/relaxation and the amplitudes they come from (observables/modes/w_perp). Before
+// 2026-12-22 the option was listed and no file was written.
+TEST(CliModes, OutputHoldsTheFitAndItsData) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_modes.h5";
+  std::remove(h5.c_str());
+  const auto r = run("modes " + write_scene("modes_out", kRunScene) + " --json --quiet --set run.cpp=60 --replicates 2 --out " + h5);
+  ASSERT_EQ(r.status, 0) << r.out;
+  for (const char* key : {"zeta0_star_direct", "theory_eta_star", "cooling_rate_per_cpp"})
+    EXPECT_EQ(granmix::io::h5_read_attribute(h5, "/granmix/summary", key), number_of(r.out, key)) << key;
+  const auto n2 = granmix::io::h5_read_doubles(h5, "/granmix/relaxation/shell_n2");
+  const auto rate = granmix::io::h5_read_doubles(h5, "/granmix/relaxation/s_perp");
+  ASSERT_EQ(n2.size(), 4u);  // analysis.shells = 4
+  ASSERT_EQ(rate.size(), 4u);
+  EXPECT_EQ(n2[0], 1.0);
+  const auto at = r.out.find("\"s_perp\": [");
+  ASSERT_NE(at, std::string::npos) << r.out;
+  EXPECT_EQ(rate[0], std::strtod(r.out.c_str() + at + 11, nullptr)) << r.out;  // shell 1 is measured here
+  std::vector<std::size_t> shape;
+  const auto lag = granmix::io::h5_read_doubles(h5, "/granmix/relaxation/shell_1/lag_tau");
+  const auto c = granmix::io::h5_read_doubles(h5, "/granmix/relaxation/shell_1/c");
+  ASSERT_GT(lag.size(), 2u);
+  EXPECT_EQ(c.size(), lag.size());
+  EXPECT_NEAR(c[0], 1.0, 1e-12);  // normalised: c(0) = 1
+  const auto vec = granmix::io::h5_read_doubles(h5, "/observables/modes/vectors/value", &shape);
+  ASSERT_EQ(shape.size(), 2u);
+  const std::size_t V = shape[0];
+  EXPECT_EQ(shape[1], 3u);
+  const auto w = granmix::io::h5_read_doubles(h5, "/observables/modes/w_perp/value", &shape);
+  const auto mc = granmix::io::h5_read_doubles(h5, "/observables/modes/cpp/value");
+  ASSERT_EQ(shape.size(), 2u);
+  EXPECT_EQ(shape[0], mc.size());
+  EXPECT_EQ(shape[1], 4 * V);  // 2 polarisations x (real, imaginary) per vector
+  // replicate 1 has its own series
+  EXPECT_EQ(granmix::io::h5_read_doubles(h5, "/observables/replicate_1/modes/cpp/value").size(), mc.size());
+  std::remove(h5.c_str());
+}
+
 TEST(CliModes, UnmeasuredFiguresAreNull) {
   const char* scene = R"(
 [mixture]
