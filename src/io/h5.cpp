@@ -8,6 +8,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include "granmix/core/error.hpp"
@@ -130,6 +131,22 @@ H5Writer::H5Writer(const std::string& path) {
   // closing the file closes whatever is still open in it (H5F_CLOSE_STRONG)
   Handle fapl(H5Pcreate(H5P_FILE_ACCESS), H5Pclose);
   H5Pset_fclose_degree(fapl, H5F_CLOSE_STRONG);
+  // An existing file is replaced only when it is an HDF5 file (an earlier output): `--out
+  // scene.toml` replaced the scene itself with the run's output, and any other file given by
+  // mistake (a script, a data file) would have gone the same way.
+  struct stat st {};
+  if (stat(path.c_str(), &st) == 0) {
+    if (!S_ISREG(st.st_mode))
+      throw core::InputError("output.file = \"" + path + "\" exists and is not a regular file; choose another name");
+#if H5_VERSION_GE(1, 12, 0)
+    const htri_t is_h5 = H5Fis_accessible(path.c_str(), H5P_DEFAULT);
+#else
+    const htri_t is_h5 = H5Fis_hdf5(path.c_str());  // (Debian 12's HDF5 is 1.10)
+#endif
+    if (st.st_size > 0 && is_h5 <= 0)
+      throw core::InputError("output.file = \"" + path + "\" exists and is not an HDF5 file: granmix replaces only an " +
+                             "earlier HDF5 output; remove the file or choose another name");
+  }
   const hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
   if (f < 0) throw core::InputError("output.file = \"" + path + "\" cannot be created (check the folder exists and is writable)");
   file_ = static_cast<long>(f);

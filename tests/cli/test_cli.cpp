@@ -651,6 +651,24 @@ TEST(CliRun, UnwritableOutputIsAnInputError) {
   EXPECT_NE(r.out.find("output.file"), std::string::npos) << r.out;
 }
 
+// An existing file is replaced only when it is an earlier HDF5 output: `--out SCENE.toml`
+// replaced the scene with the run's output (status 0) before 2026-12-22. Also for modes; an
+// earlier output and an empty file are still overwritten.
+TEST(CliRun, OutputDoesNotReplaceAFileThatIsNotHdf5) {
+  const std::string scene = write_scene("keep_me", kRunScene);
+  for (const char* cmd : {"run", "modes"}) {
+    const auto r = run(std::string(cmd) + " " + scene + " --set run.cpp=5 --out " + scene);
+    EXPECT_EQ(r.status, 2) << cmd << ": " << r.out;
+    EXPECT_NE(r.out.find("exists and is not an HDF5 file"), std::string::npos) << r.out;
+  }
+  EXPECT_EQ(run("scene check " + scene).status, 0);  // still the scene
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_rewrite.h5";
+  std::ofstream(h5).close();  // empty
+  EXPECT_EQ(run("run " + scene + " --quiet --set run.cpp=5 --out " + h5).status, 0);
+  EXPECT_EQ(run("run " + scene + " --quiet --set run.cpp=5 --out " + h5).status, 0);  // over the earlier output
+  std::remove(h5.c_str());
+}
+
 TEST(CliRun, SoftEngineJson) {
   const auto r = run("run " + write_scene("run6", kRunScene) +
                      " --engine soft --set run.cpp=5 --set run.skip_cpp=1 --json --kokkos-threads=1");
