@@ -38,6 +38,16 @@ std::string fmt(double v, int prec = 6) {
   return s.str();
 }
 
+/// A value as an error message names it: every digit, and nan, inf or -inf as such (fmt() writes
+/// "-" for a missing table entry, which read as "mass[24] = - differs from the mass -").
+std::string val(double v) {
+  if (std::isnan(v)) return "nan";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  std::ostringstream s;
+  s << std::setprecision(17) << v;
+  return s.str();
+}
+
 /// Kokkos is started only for the soft engine, with the --kokkos-* flags of the command line.
 struct MaybeKokkos {
   std::unique_ptr<kernels::Runtime> rt;
@@ -486,9 +496,11 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
   std::vector<char> seen(static_cast<std::size_t>(ns), 0);
   for (std::size_t i = 0; i < N; ++i) {
     const auto a = static_cast<std::size_t>(snap.species[i]);
+    if (!(mass[i] > 0.0) || !std::isfinite(mass[i]))
+      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + val(mass[i]) + ", need a finite mass > 0");
     if (seen[a] && !(mass[i] == snap.mass[a]))
-      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + fmt(mass[i], 17) + " differs from the mass " +
-                fmt(snap.mass[a], 17) + " of another particle of species " + std::to_string(a) + " (one mass per species)");
+      throw bad("/particles/all/mass[" + std::to_string(i) + "] = " + val(mass[i]) + " differs from the mass " +
+                val(snap.mass[a]) + " of another particle of species " + std::to_string(a) + " (one mass per species)");
     snap.mass[a] = mass[i];
     seen[a] = 1;
   }
@@ -541,6 +553,22 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
                   " records][" + std::to_string(sh) + " shells]";
       throw InputError(malformed);
     }
+    // values the detector can judge: finite non-negative spectra on a finite increasing cpp axis
+    // (NaN or negative spectra gave a "stable" verdict with reasons like "growth -nan")
+    for (std::size_t t = 0; t < mc.size(); ++t)
+      if (!std::isfinite(mc[t]) || (t > 0 && !(mc[t] > mc[t - 1]))) {
+        malformed = "/observables/modes/cpp/value must be finite and increasing (record " + std::to_string(t) +
+                    " holds " + val(mc[t]) + ")";
+        throw InputError(malformed);
+      }
+    for (const auto* arr : {&E, &Ep, &Ed})
+      for (std::size_t q = 0; q < arr->size(); ++q)
+        if (!((*arr)[q] >= 0.0) || !std::isfinite((*arr)[q])) {
+          const char* name = arr == &E ? "E_perp" : (arr == &Ep ? "E_par" : "E_density");
+          malformed = std::string("/observables/modes/") + name + "/value[" + std::to_string(q / sh) + "][" +
+                      std::to_string(q % sh) + "] = " + val((*arr)[q]) + ": a spectrum must be finite and >= 0";
+          throw InputError(malformed);
+        }
     for (std::size_t t = 0; t < mc.size(); ++t) {
       analysis::ModeRecord rec;
       rec.cpp = mc[t];
@@ -549,7 +577,12 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
       rec.E_density.assign(Ed.begin() + t * sh, Ed.begin() + (t + 1) * sh);
       series.records.push_back(rec);
     }
-    verdict = analysis::detect_vortex(series, analysis::DetectorSettings::from_scene(sc));
+    try {
+      verdict = analysis::detect_vortex(series, analysis::DetectorSettings::from_scene(sc));
+    } catch (const InputError& e) {  // the file has modes the detector cannot judge: its error
+      malformed = std::string("/observables/modes: ") + e.what();
+      throw;
+    }
   } catch (const InputError&) {
     // no recorded modes (analysis.vortex = false): spectra only; but recorded modes that do not
     // fit together are an error of the file, not an absence
@@ -571,7 +604,9 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
       std::vector<double> g2(gs->n2.begin(), gs->n2.end());
       j.integer("grid", grid);
       j.array("grid_shell_n2", g2);
+      j.array("grid_k", gs->k);
       j.array("grid_E_perp", gs->E_perp);
+      j.array("grid_E_par", gs->E_par);
       j.array("grid_E_density", gs->E_density);
     }
     if (verdict) {

@@ -503,7 +503,7 @@ TEST(CliRun, HdfOutputReadsBackAndSpectrumJudgesIt) {
   ASSERT_EQ(r.status, 0) << r.out;
   const auto s = run("spectrum " + h5 + " --json --grid 16");
   ASSERT_EQ(s.status, 0) << s.out;
-  for (const char* k : {"E_perp", "E_density", "grid_E_perp", "vortex_unstable", "vortex_onset_cpp"})
+  for (const char* k : {"E_perp", "E_density", "grid_k", "grid_E_perp", "grid_E_par", "grid_E_density", "vortex_unstable", "vortex_onset_cpp"})
     EXPECT_TRUE(has_key(s.out, k)) << k << "\n" << s.out;
   EXPECT_NE(s.out.find("\"vortex_unstable\": false"), std::string::npos) << s.out;  // 0.8 L_vortex: stable
   // The stored scene re-runs: `scene check` accepts the TOML written into the file.
@@ -566,6 +566,22 @@ TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> pos_nan(S * N * 3, nan);
   std::vector<double> species_neg(N, -1.0), species_big(N, 1e9), species_frac(N, 0.5);
+  std::vector<double> mass_nan = granmix::io::h5_read_doubles(h5, "/particles/all/mass");
+  mass_nan[1] = nan;
+  std::vector<hsize_t> mshape;
+  for (auto d : dataset_shape(h5, "/observables/modes/E_perp/value")) mshape.push_back(d);
+  ASSERT_EQ(mshape.size(), 2u);
+  // mode series the detector cannot judge: NaN, inf or negative spectra, a cpp axis that goes back
+  // (before 2026-12-22: "stable" verdicts with reasons such as "growth -nan", or no verdict and no
+  // message)
+  auto modes_with = [&](double v) {
+    auto e = granmix::io::h5_read_doubles(h5, "/observables/modes/E_perp/value");
+    e[e.size() - 1] = v;
+    return e;
+  };
+  auto cpp_back = granmix::io::h5_read_doubles(h5, "/observables/modes/cpp/value");
+  ASSERT_GE(cpp_back.size(), 2u);
+  cpp_back[1] = cpp_back[0];
   struct Case {
     std::string name, dataset;
     std::vector<double> values;
@@ -588,6 +604,11 @@ TEST(CliSpectrum, MalformedFilesAreRefusedNamingTheDataset) {
       // declared [1e6][1e6][3] in a few KB: "internal error: std::bad_alloc" before
       {"huge", "/particles/all/position/value", {}, {1000000, 1000000, 3}, "holds 3e+12 values", {1, 1000, 3}},
       {"modes", "/observables/modes/E_perp/value", std::vector<double>(6, 1.0), {3, 2}, "/observables/modes: the E_perp, E_par and E_density series must be"},
+      {"mnan", "/particles/all/mass", mass_nan, {N}, "/particles/all/mass[1] = nan, need a finite mass > 0"},
+      {"Enan", "/observables/modes/E_perp/value", modes_with(nan), mshape, "= nan: a spectrum must be finite and >= 0"},
+      {"Eneg", "/observables/modes/E_perp/value", modes_with(-1.0), mshape, "= -1: a spectrum must be finite and >= 0"},
+      {"Einf", "/observables/modes/E_perp/value", modes_with(std::numeric_limits<double>::infinity()), mshape, "= inf: a spectrum"},
+      {"mcpp", "/observables/modes/cpp/value", cpp_back, {cpp_back.size()}, "/observables/modes/cpp/value must be finite and increasing (record 1"},
   };
   for (const auto& c : cases) {
     const std::string f = dir + "tests_cli_spec_" + c.name + ".h5";
