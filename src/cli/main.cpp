@@ -131,7 +131,10 @@ theory::Prediction predict_or_input_error(const core::Mixture& m) {
   }
 }
 
-int run_sweep(const core::Mixture& base, const std::string& spec) {
+/// --sweep: the prediction at each point, as CSV (one row per point; the columns of `theory
+/// --json`: chi_ab for a <= b, T_a/T per species, then T1/T2 and the transport figures) or, with
+/// --json, as a JSON array of `theory --json` objects, each with the swept key first.
+int run_sweep(const core::Mixture& base, const std::string& spec, bool json) {
   const auto eq = spec.find('=');
   if (eq == std::string::npos) throw InputError("--sweep " + spec + ": expected KEY=START:STOP:STEP");
   const std::string key = spec.substr(0, eq);
@@ -188,27 +191,48 @@ int run_sweep(const core::Mixture& base, const std::string& spec) {
       throw InputError("--sweep " + spec + ": the point " + key + " = " + fmt(point(i), 12) + " is not allowed: " + e.what());
     }
   }
-  std::cout << key << ",chi11,chi12,chi22,T1_over_T2,zeta0_star,eta_star,eta_kinetic_star,eta_collisional_star,"
-                      "kappa_star,p_over_nT,kc_perp,L_vortex_over_sigma12,cooling_rate_per_cpp\n";
+  const int S = base.species();
+  if (json) {
+    std::cout << "[";
+    for (long i = 0; i < count; ++i) {
+      const double x = point(i);
+      const auto p = predict_or_input_error(mixture_at(x));
+      io::JsonObject j;
+      j.num(key, x);
+      std::string obj = cli::theory_json(p);  // "{...}": the swept key goes in front
+      const std::string head = j.str();
+      std::cout << (i ? ",\n " : "") << head.substr(0, head.size() - 1) << ", " << obj.substr(1);
+    }
+    std::cout << "]\n";
+    return 0;
+  }
+  std::cout << key;
+  for (int a = 0; a < S; ++a)
+    for (int b = a; b < S; ++b) std::cout << ",chi" << a + 1 << b + 1;
+  for (int a = 0; a < S; ++a) std::cout << ",T" << a + 1 << "_over_T";
+  std::cout << ",T1_over_T2,zeta0_star,eta_star,eta_kinetic_star,eta_collisional_star,"
+               "kappa_star,p_over_nT,kc_perp,L_vortex_over_sigma12,cooling_rate_per_cpp\n";
   std::cout << std::setprecision(12);
   for (long i = 0; i < count; ++i) {
     const double x = point(i);
     const core::Mixture m = mixture_at(x);
     const auto p = predict_or_input_error(m);
-    const int s = p.s;
-    const double c12 = s >= 2 ? p.chi(0, 1) : p.chi(0, 0), c22 = s >= 2 ? p.chi(1, 1) : p.chi(0, 0);
     auto f = [](double y) { return std::isfinite(y) ? fmt(y, 12) : std::string("inf"); };
-    std::cout << fmt(x, 12) << "," << f(p.chi(0, 0)) << "," << f(c12) << "," << f(c22) << "," << f(p.T1_over_T2) << ","
-              << f(p.zeta0_star) << "," << f(p.eta_star) << "," << f(p.eta_kinetic_star) << ","
-              << f(p.eta_collisional_star) << "," << f(p.kappa_star) << "," << f(p.p_over_nT) << "," << f(p.kc_perp)
-              << "," << f(p.L_vortex_over_sigma12) << "," << f(p.cooling_rate_per_cpp) << "\n";
+    std::cout << fmt(x, 12);
+    for (int a = 0; a < S; ++a)
+      for (int b = a; b < S; ++b) std::cout << "," << f(p.chi(a, b));
+    for (int a = 0; a < S; ++a) std::cout << "," << f(p.gamma(a));
+    std::cout << "," << f(p.T1_over_T2) << "," << f(p.zeta0_star) << "," << f(p.eta_star) << ","
+              << f(p.eta_kinetic_star) << "," << f(p.eta_collisional_star) << "," << f(p.kappa_star) << ","
+              << f(p.p_over_nT) << "," << f(p.kc_perp) << "," << f(p.L_vortex_over_sigma12) << ","
+              << f(p.cooling_rate_per_cpp) << "\n";
   }
   return 0;
 }
 
 int theory_cmd(const TheoryArgs& a) {
   const core::Mixture m = theory_mixture(a);
-  if (!a.sweep.empty()) return run_sweep(m, a.sweep);
+  if (!a.sweep.empty()) return run_sweep(m, a.sweep, a.json);
   const auto p = predict_or_input_error(m);
   if (a.json)
     std::cout << cli::theory_json(p) << "\n";
@@ -265,7 +289,7 @@ int main(int argc, char** argv) {
   opt("--alpha22", ta.alpha22, "restitution 2-2, (0, 1]");
   opt("--alpha12", ta.alpha12, "restitution 1-2, (0, 1]");
   th->add_flag("--json", ta.json, "print one JSON object");
-  th->add_option("--sweep", ta.sweep, "KEY=START:STOP:STEP, KEY in x1, mass-ratio, size-ratio, phi, alpha: CSV output");
+  th->add_option("--sweep", ta.sweep, "KEY=START:STOP:STEP, KEY in x1, mass-ratio, size-ratio, phi, alpha: CSV output (with --json a JSON array)");
 
   // run / modes
   cli::RunArgs ra;

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <cstdlib>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -270,6 +271,43 @@ double number_of(const std::string& json, const std::string& key) {
   return end == p ? std::numeric_limits<double>::quiet_NaN() : v;
 }
 }  // namespace
+
+// A sweep of a mixture of three species has every species' columns (chi13, chi23, chi33, T3/T:
+// before 2026-12-22 the CSV held only chi11, chi12, chi22 and T1/T2), each row equal to the
+// single-point `theory --json` there; --json prints the sweep as a JSON array (it printed CSV).
+TEST(Cli, TheorySweepOfThreeSpeciesHasEverySpecies) {
+  const std::string scene = write_scene("sweep3", R"(
+[mixture]
+masses = [1.0, 2.0, 4.0]
+diameters = [1.0, 1.5, 2.0]
+fractions = [0.2, 0.3, 0.5]
+alpha = 0.8
+phi = 0.2
+)");
+  const auto r = run("theory " + scene + " --sweep phi=0.1:0.3:0.1", false);
+  ASSERT_EQ(r.status, 0) << r.out;
+  const std::string header = r.out.substr(0, r.out.find('\n'));
+  EXPECT_EQ(header, "phi,chi11,chi12,chi13,chi22,chi23,chi33,T1_over_T,T2_over_T,T3_over_T,T1_over_T2,zeta0_star,"
+                    "eta_star,eta_kinetic_star,eta_collisional_star,kappa_star,p_over_nT,kc_perp,"
+                    "L_vortex_over_sigma12,cooling_rate_per_cpp");
+  // the row at phi = 0.2 against the single-point prediction (CSV at 12 digits)
+  const auto one = run("theory " + scene + " --json", false);
+  const auto row_at = r.out.find("\n0.2,");
+  ASSERT_NE(row_at, std::string::npos) << r.out;
+  std::vector<double> row;
+  std::istringstream in(r.out.substr(row_at + 1, r.out.find('\n', row_at + 1) - row_at - 1));
+  for (std::string cell; std::getline(in, cell, ',');) row.push_back(std::stod(cell));
+  ASSERT_EQ(row.size(), 20u);
+  EXPECT_NEAR(row[6], number_of(one.out, "chi33"), 1e-11 * row[6]);
+  EXPECT_NEAR(row[19], number_of(one.out, "cooling_rate_per_cpp"), 1e-11 * row[19]);
+  const auto j = run("theory " + scene + " --sweep phi=0.1:0.3:0.1 --json", false);
+  ASSERT_EQ(j.status, 0) << j.out;
+  EXPECT_EQ(j.out.rfind("[{\"phi\": 0.1", 0), 0u) << j.out;
+  int objects = 0;
+  for (std::size_t at = j.out.find("\"species\": 3"); at != std::string::npos; at = j.out.find("\"species\": 3", at + 1))
+    ++objects;
+  EXPECT_EQ(objects, 3) << j.out;
+}
 
 TEST(CliRun, EventJsonHasTheDocumentedKeys) {
   const auto r = run("run " + write_scene("run1", kRunScene) + " --json");
