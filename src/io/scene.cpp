@@ -281,6 +281,55 @@ void apply_override(toml::table& root, const std::string& assignment) {
   });
 }
 
+/// The s x s restitution matrix (row-major) from mixture.alpha (one common value in (0, 1], or an
+/// s x s matrix) and, for two species, mixture.alpha11 / alpha22 / alpha12 (each overrides its
+/// entry; all three are required without mixture.alpha). Symmetry and ranges of a matrix are
+/// checked by Mixture::validate().
+std::vector<double> restitution(const Reader& r, std::size_t s) {
+  for (const char* key : {"alpha11", "alpha22", "alpha12"})
+    if (r.has("mixture", key) && s != 2)
+      throw InputError(std::string("mixture.") + key + " is for two species; give mixture.alpha as a " +
+                       std::to_string(s) + "x" + std::to_string(s) + " matrix");
+  std::vector<double> alpha(s * s, 0.0);
+  const std::string shape = std::to_string(s) + "x" + std::to_string(s);
+  const toml::node* a = r.get("mixture", "alpha");
+  bool have_alpha = false;
+  if (a && a->is_array()) {
+    const auto* rows = a->as_array();
+    if (rows->size() != s) throw InputError("mixture.alpha must be a number or a " + shape + " matrix (one row per species)");
+    for (std::size_t i = 0; i < s; ++i) {
+      const auto* row = rows->get_as<toml::array>(i);
+      if (!row || row->size() != s)
+        throw InputError("mixture.alpha must be a number or a " + shape + " matrix (row " + std::to_string(i + 1) + ")");
+      for (std::size_t j = 0; j < s; ++j) {
+        const toml::node* e = row->get(j);
+        if (!e->is_number()) throw InputError("mixture.alpha: matrix entries must be numbers");
+        alpha[i * s + j] = e->value<double>().value();
+      }
+    }
+    have_alpha = true;
+  } else if (a) {
+    const double v = r.number("mixture", "alpha", 1.0, 0.0, 1.0, true, false, "(0, 1]");
+    std::fill(alpha.begin(), alpha.end(), v);
+    have_alpha = true;
+  }
+  if (s == 2) {
+    const int idx[3][2] = {{0, 0}, {1, 1}, {0, 1}};
+    const char* names[3] = {"alpha11", "alpha22", "alpha12"};
+    for (int k = 0; k < 3; ++k)
+      if (r.has("mixture", names[k])) {
+        const double v = r.number("mixture", names[k], 1.0, 0.0, 1.0, true, false, "(0, 1]");
+        alpha[idx[k][0] * 2 + idx[k][1]] = alpha[idx[k][1] * 2 + idx[k][0]] = v;
+      } else if (!have_alpha) {
+        throw InputError(std::string("mixture.") + names[k] +
+                         " is required when mixture.alpha is not given (allowed range (0, 1])");
+      }
+  } else if (!have_alpha) {
+    throw InputError("mixture.alpha is required (a common value in (0, 1], or a matrix)");
+  }
+  return alpha;
+}
+
 core::Mixture read_mixture(const Reader& r) {
   const bool general = r.has("mixture", "masses") || r.has("mixture", "diameters") || r.has("mixture", "fractions");
   const bool shorthand = r.has("mixture", "x1") || r.has("mixture", "mass_ratio") || r.has("mixture", "size_ratio");
@@ -304,46 +353,7 @@ core::Mixture read_mixture(const Reader& r) {
       throw InputError("mixture.masses, mixture.diameters and mixture.fractions must have the same length (got " +
                        std::to_string(s) + ", " + std::to_string(m.diameter.size()) + ", " +
                        std::to_string(m.fraction.size()) + ")");
-    for (const char* key : {"alpha11", "alpha22", "alpha12"})
-      if (r.has("mixture", key) && s != 2)
-        throw InputError(std::string("mixture.") + key + " is for two species; give mixture.alpha as an " +
-                         std::to_string(s) + "x" + std::to_string(s) + " matrix");
-    m.alpha.assign(s * s, 0.0);
-    const toml::node* a = r.get("mixture", "alpha");
-    bool have_alpha = false;
-    if (a && a->is_array()) {
-      const auto* rows = a->as_array();
-      if (rows->size() != s) throw InputError("mixture.alpha must be an " + std::to_string(s) + "x" + std::to_string(s) + " matrix");
-      for (std::size_t i = 0; i < s; ++i) {
-        const auto* row = rows->get_as<toml::array>(i);
-        if (!row || row->size() != s)
-          throw InputError("mixture.alpha must be an " + std::to_string(s) + "x" + std::to_string(s) + " matrix (row " +
-                           std::to_string(i + 1) + ")");
-        for (std::size_t j = 0; j < s; ++j) {
-          const toml::node* e = row->get(j);
-          if (!e->is_number()) throw InputError("mixture.alpha: matrix entries must be numbers");
-          m.alpha[i * s + j] = e->value<double>().value();
-        }
-      }
-      have_alpha = true;
-    } else if (a) {
-      const double v = r.number("mixture", "alpha", 1.0, 0.0, 1.0, true, false, "(0, 1]");
-      std::fill(m.alpha.begin(), m.alpha.end(), v);
-      have_alpha = true;
-    }
-    if (s == 2) {
-      const int idx[3][2] = {{0, 0}, {1, 1}, {0, 1}};
-      const char* names[3] = {"alpha11", "alpha22", "alpha12"};
-      for (int k = 0; k < 3; ++k)
-        if (r.has("mixture", names[k])) {
-          const double v = r.number("mixture", names[k], 1.0, 0.0, 1.0, true, false, "(0, 1]");
-          m.alpha[idx[k][0] * 2 + idx[k][1]] = m.alpha[idx[k][1] * 2 + idx[k][0]] = v;
-        } else if (!have_alpha) {
-          throw InputError(std::string("mixture.") + names[k] + " is required when mixture.alpha is not given");
-        }
-    } else if (!have_alpha) {
-      throw InputError("mixture.alpha is required (a common value in (0, 1], or a matrix)");
-    }
+    m.alpha = restitution(r, s);
     m.phi = phi;
     m.validate();
     return m;
@@ -357,19 +367,11 @@ core::Mixture read_mixture(const Reader& r) {
                              "[1e-100, 1e100]");
   const double sr = r.number("mixture", "size_ratio", 1.0, 1.0 / core::kScaleMax, core::kScaleMax, false, false,
                              "[1e-100, 1e100]");
-  const bool common = r.has("mixture", "alpha");
-  const double a = common ? r.number("mixture", "alpha", 1.0, 0.0, 1.0, true, false, "(0, 1]") : 1.0;
-  if (common && r.get("mixture", "alpha")->is_array())
-    throw InputError("mixture.alpha: with the binary shorthand give one number, or alpha11/alpha22/alpha12");
-  double aij[3];
-  const char* names[3] = {"alpha11", "alpha22", "alpha12"};
-  for (int k = 0; k < 3; ++k) {
-    if (!common && !r.has("mixture", names[k]))
-      throw InputError(std::string("mixture.") + names[k] +
-                       " is required when mixture.alpha is not given (allowed range (0, 1])");
-    aij[k] = r.number("mixture", names[k], a, 0.0, 1.0, true, false, "(0, 1]");
-  }
-  return core::Mixture::binary(x1, mr, sr, phi, aij[0], aij[1], aij[2]);
+  const std::vector<double> a = restitution(r, 2);
+  m = core::Mixture::binary(x1, mr, sr, phi, a[0], a[3], a[1]);
+  m.alpha = a;  // as given: validate() names an entry out of range or a matrix that is not symmetric
+  m.validate();
+  return m;
 }
 
 }  // namespace
