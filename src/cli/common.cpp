@@ -104,6 +104,7 @@ std::string theory_json(const theory::Prediction& p) {
   j.num("cpp_rate_T1", p.cpp_rate_T1);
   j.integer("hcs_iterations", p.hcs_iterations);
   j.num("hcs_residual", p.hcs_residual);
+  j.boolean("hcs_converged", p.hcs_converged);
   return j.str();
 }
 

@@ -164,12 +164,15 @@ constexpr double kZetaPrefactor = 11.313708498984760390 * 1.7724538509055160273 
 /// algebraically identical, cancellation-free form
 ///   1 - b s^2/(2 a_i) = G_ij / (2 a_i),  G_ij = 2 (T_i - T_j)/(m_i + m_j) + (1 - alpha_ij) mu_ji s_ij^2,
 /// so that near-elastic mixtures keep full relative accuracy.
-void partial_cooling(const Mix& r, const double* T, double* zeta, Eigen::MatrixXd* J) {
+/// `gross` (optional): per species the sum of the terms' magnitudes, sum_j |term_ij|, the scale of
+/// zeta_i's round-off (where heating by a much heavier species nearly cancels the cooling, zeta_i
+/// is many orders below its terms).
+void partial_cooling(const Mix& r, const double* T, double* zeta, Eigen::MatrixXd* J, double* gross = nullptr) {
   const int s = r.s;
   if (J) J->setZero(s, s);
   for (int i = 0; i < s; ++i) {
     const double ai = T[i] / r.m[i];
-    double zi = 0.0;
+    double zi = 0.0, gi = 0.0;
     for (int j = 0; j < s; ++j) {
       const double aj = T[j] / r.m[j];
       const double e = 1.0 - r.alpha(i, j);
@@ -180,6 +183,7 @@ void partial_cooling(const Mix& r, const double* T, double* zeta, Eigen::MatrixX
       const double G = 2.0 * (T[i] - T[j]) / (r.m[i] + r.m[j]) + e * muji * s2;
       const double w = kZetaPrefactor * r.ni[j] * r.chi(i, j) * r.sij(i, j) * r.sij(i, j) * b;
       zi += w * sq * G / (2.0 * ai);
+      gi += std::abs(w * sq * G / (2.0 * ai));
       if (J) {
         // h = s G / (2 a_i): a_i dh/da_i and a_j dh/da_j (for j == i both apply to the same T).
         const double dGi = 2.0 * r.mu(i, j) + e * muji;
@@ -189,6 +193,7 @@ void partial_cooling(const Mix& r, const double* T, double* zeta, Eigen::MatrixX
       }
     }
     zeta[i] = zi;
+    if (gross) gross[i] = gi;
   }
 }
 
@@ -565,13 +570,19 @@ Prediction predict(const MixtureParams& p) {
   out.hcs_iterations = h.iterations;
   out.hcs_converged = h.converged;
 
-  Eigen::VectorXd zeta(s);
-  if (r.elastic)
+  Eigen::VectorXd zeta(s), gross(s);
+  if (r.elastic) {
     zeta.setZero();
-  else
-    partial_cooling(r, g.data(), zeta.data(), nullptr);
+    gross.setZero();
+  } else {
+    partial_cooling(r, g.data(), zeta.data(), nullptr, gross.data());
+  }
   const double zeta0 = r.elastic ? 0.0 : total_cooling(r, g.data());
-  out.hcs_residual = r.elastic || s == 1 ? 0.0 : (zeta.maxCoeff() - zeta.minCoeff()) / zeta0;
+  // Relative to the larger of zeta^(0) and the largest gross rate: where a much heavier species'
+  // heating nearly cancels a light one's cooling (m1/m2 = 1e12, sigma1/sigma2 = 1e-100: zeta0 ~
+  // 1e-12 of the terms), the zeta_i carry the round-off of their terms, and the spread over
+  // zeta^(0) alone read 0.22 (1e88 at m1/m2 = 1e100) at a root found to round-off.
+  out.hcs_residual = r.elastic || s == 1 ? 0.0 : (zeta.maxCoeff() - zeta.minCoeff()) / std::max(zeta0, gross.maxCoeff());
 
   // Reduced units: v_H = sqrt(T/mbar) = 1, nu_H = (16 sqrt(pi)/5) n sigma_12^2 v_H.
   const double nuH = 16.0 * std::sqrt(kPi) / 5.0 * r.n;

@@ -465,6 +465,35 @@ TEST(EnskogHcs, HardPointOfFigure2) {
   }
 }
 
+// A heavy, point-like species (m1/m2 up to 1e100, sigma1/sigma2 down to 1e-100, the ends of the
+// allowed ranges, up to phi = 0.6399): the light species' cooling and the heating by the heavy one
+// cancel to ~m2/m1 of either, so zeta^(0) lies orders below the terms of each zeta_i. The root is
+// checked as above (zeta_1 - zeta_2 changes sign across T1 (1 -+ 1e-10)), and the residual, taken
+// relative to the gross rates (Prediction::hcs_residual), stays at round-off (before 2026-12-22 it
+// was taken relative to zeta^(0) alone and read 0.22 at m1/m2 = 1e12 and 1e88 at 1e100 for roots
+// found to round-off). T1/T2 / (m1/m2) reaches its large-ratio limit: equal at 1e50 and 1e100.
+TEST(EnskogHcs, HeavyPointLikeSpeciesConvergesWithARoundOffResidual) {
+  for (double mr : {1e12, 1e50, 1e100})
+    for (double sr : {1e-100, 1e-5})
+      for (double phi : {0.2, 0.6399}) {
+        const MixtureParams p = MixtureParams::binary(0.5, mr, sr, phi, 0.8);
+        const Prediction r = predict(p);
+        ASSERT_TRUE(r.hcs_converged) << mr << " " << sr << " " << phi;
+        EXPECT_LT(r.hcs_residual, 1e-10) << mr << " " << sr << " " << phi;
+        Eigen::VectorXd Tm = r.gamma, Tp = r.gamma;
+        Tm[0] *= 1.0 - 1e-10;
+        Tp[0] *= 1.0 + 1e-10;
+        const Eigen::VectorXd zm = cooling_rates(p, Tm), zp = cooling_rates(p, Tp);
+        EXPECT_LE(zm[0] - zm[1], 0.0) << mr << " " << sr << " " << phi;
+        EXPECT_GE(zp[0] - zp[1], 0.0) << mr << " " << sr << " " << phi;
+        if (mr == 1e100) {
+          const double limit = predict(MixtureParams::binary(0.5, 1e50, sr, phi, 0.8)).T1_over_T2 / 1e50;
+          EXPECT_REL(r.T1_over_T2 / mr, limit, 1e-11);  // the root is located to 1e-14 in ln(T1/T2) (kRootTolerance); its sign change is checked at 1e-10 above
+        }
+        expect_no_nan(r);
+      }
+}
+
 TEST(EnskogHcs, BracketingAlwaysConverges) {
   // Extreme grid. Convergence is checked independently of the solver's own diagnostics: zeta_1 - zeta_2
   // (public cooling_rates) must change sign across T1/T2 (1 -+ 1e-12), i.e. the root is located to 1e-12

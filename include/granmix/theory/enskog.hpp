@@ -73,8 +73,10 @@ struct Prediction {
   double cpp_rate_T1 = 0;
   /// Haff cooling per collision per particle: -d ln T / dC = zeta^(0) / (sum_ij x_i nu_ij).
   double cooling_rate_per_cpp = 0;
-  /// HCS root-finding diagnostics. hcs_residual = (max_i zeta_i - min_i zeta_i) / zeta^(0) at the
-  /// returned gamma (0 for s = 1 or elastic). s = 2: bracketed safeguarded Newton in ln(T1/T2), always
+  /// HCS root-finding diagnostics. hcs_residual = (max_i zeta_i - min_i zeta_i) / max(zeta^(0),
+  /// max_i sum_j |term_ij|) at the returned gamma (0 for s = 1 or elastic): the spread relative to
+  /// the scale of the zeta_i's round-off, the gross rates (their terms nearly cancel where a much
+  /// heavier species heats a light one; elsewhere that scale is zeta^(0)'s order). s = 2: bracketed safeguarded Newton in ln(T1/T2), always
   /// converges. s > 2: damped Newton, then pseudo-transient continuation as a fallback; if both fail the
   /// best point is returned with hcs_converged = false (no exception).
   int hcs_iterations = 0;
