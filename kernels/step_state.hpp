@@ -64,9 +64,16 @@ void finalize_step(const ExecSpace& exec, const Kokkos::View<double*, MemSpace>&
           state(SoftState::kTime) += dt;
         }
         state(SoftState::kEnergyElastic) = sums(S * S);
-        if (rescale && T > 0) {
-          state(SoftState::kScale) = sqrt(T0 / T);
-          state(SoftState::kLnRatio) += log(T / T0);
+        // The rescaling holds the total energy per particle (kinetic + the springs', in T units:
+        // (sum m u^2 + 2 sum k delta^2 / 2) / 3N) at T0, not the kinetic part: an elastic gas then
+        // needs no rescaling at all. Held on the kinetic part, each contact's passage of energy into
+        // the springs and back was rescaled step by step, which with the half-step velocities
+        // the kick completes lost ~1/steps_per_contact of it: an elastic gas of N = 10 cooled by
+        // 0.0021 per cpp at 50 steps per contact (0.0054 at 20, 0.00057 at 200).
+        const double TE = (ke + 2.0 * sums(S * S)) / (3.0 * N);
+        if (rescale && TE > 0) {
+          state(SoftState::kScale) = sqrt(T0 / TE);
+          state(SoftState::kLnRatio) += log(TE / T0);
         } else {
           state(SoftState::kScale) = 1.0;
         }

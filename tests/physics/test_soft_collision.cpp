@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <string>
+#include <vector>
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/core/interrupt.hpp"
@@ -151,6 +152,34 @@ TEST(SoftCollision, ElasticEnergyConserved) {
   // of random sign (reduced further by the step-fraction weighting), so the total wanders:
   // measured -4.4e-5 relative over 1e5 steps (250 particles, 35 cpp). The bound 2e-4 is ~5x that.
   EXPECT_LT(std::abs(e1 - e0), 2e-4 * e0) << "e0 " << e0 << " e1 " << e1;
+}
+
+// With velocity rescaling (the default) an elastic gas must not cool either: the unscaled
+// temperature stays where it started. Before 2026-12-22 the rescaling held the kinetic energy
+// alone at its target, and each contact's passage of energy into the spring and back lost
+// ~1/steps_per_contact of it: N = 10 (each particle's contacts a large share of the energy) lost
+// 32 % of its unscaled T in 200 cpp at 50 steps per contact (ln T_unscaled = -0.388; probed with
+// `granmix run`), ~0.0018 per cpp. Rescaling on the total energy (kinetic + springs) leaves the
+// kinetic T below it only while a contact holds energy: a sample that falls inside a contact of
+// this 10-particle gas reads up to ~20 % low (measured -0.21 once in 100 samples), most read
+// within 1e-3. So the median over the samples at 50-100 cpp: within 0.01 of 0 (the old loss
+// there: ~-0.13).
+TEST(SoftCollision, RescaledElasticGasDoesNotCool) {
+  granmix::core::Scene sc;
+  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 1.0, 1.0, 1.0);
+  sc.engine.kind = "soft";
+  sc.run.rescale = true;
+  const auto box = granmix::core::box_for_count(sc.mixture, 10);
+  SoftEngine<TestExecSpace> e(sc, box, 1);
+  std::vector<double> lnT;
+  for (int c = 50; c <= 100; ++c) {
+    e.advance_to_cpp(c);
+    lnT.push_back(e.observe().lnT_unscaled);
+  }
+  std::sort(lnT.begin(), lnT.end());
+  const double median = lnT[lnT.size() / 2];
+  std::printf("rescaled elastic gas, N = 10, 50-100 cpp: median ln T_unscaled = %.3e (min %.3e)\n", median, lnT.front());
+  EXPECT_LT(std::abs(median), 0.01);
 }
 
 // The kinetic sums are kept incrementally (rescaled by s^2 each step, changed only by the
