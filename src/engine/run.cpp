@@ -254,7 +254,18 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
     recorder.emplace(scene.analysis.shells, box.L, box.N);
     r.modes = recorder->make_series();
   }
+  // A record is made only of a state the run has not recorded yet: an engine stops at the first
+  // collision (event) or step (soft) at or past its target, so where 2/N cpp per collision, or a
+  // soft step's several contacts, exceed a schedule's interval, the next target is already passed
+  // and the state is the one just recorded. Such duplicates (same cpp) went into the series, and
+  // into the mode records, where the detector refused them ("records must be in increasing cpp":
+  // `granmix run scenes/default.toml --engine soft --set engine.overlap=0.1 --set
+  // engine.steps_per_contact=10` ended so).
   auto record_all = [&](bool s_due, bool m_due, bool p_due) {
+    const double now = e->cpp();
+    s_due = s_due && (r.series.empty() || now > r.series.back().cpp);
+    m_due = m_due && (r.modes.records.empty() || now > r.modes.records.back().cpp);
+    p_due = p_due && (r.snapshots.empty() || now > r.snapshots.back().cpp);
     if (s_due) r.series.push_back(e->observe());
     // Soft engines sum the modes on the device: a host snapshot only when one is to be kept.
     if (m_due && !p_due) {

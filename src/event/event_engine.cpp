@@ -1641,6 +1641,7 @@ EventEngine::~EventEngine() = default;
 void EventEngine::advance_to_cpp(double cpp) { impl_->advance_to_cpp(cpp); }
 Observables EventEngine::observe() const { return impl_->observe(); }
 core::Snapshot EventEngine::snapshot() const { return impl_->snapshot(); }
+double EventEngine::cpp() const { return 2.0 * static_cast<double>(impl_->ncoll_) / impl_->N_; }
 void EventEngine::advance_collisions(std::uint64_t n) { impl_->advance_collisions(n); }
 void EventEngine::record_collisions(bool on) { impl_->log_on_ = on; }
 const std::vector<CollisionRecord>& EventEngine::collision_log() const { return impl_->log_; }

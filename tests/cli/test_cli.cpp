@@ -528,6 +528,43 @@ TEST(CliRun, AllTimeDatasetsAreTheUnscaledClock) {
   }
 }
 
+// Records are made only of new states and at the cpp asked for. A soft step at the stiffest
+// settings allowed (overlap 0.1, 10 steps per contact: ~0.04 cpp per step at N = 228) and an
+// event collision (2/N cpp) can pass a schedule's next point: before 2026-12-22 the soft engine
+// took 200 steps (~8 cpp) before its first look in each advance, so every record overshot by
+// that, and records of the same state were repeated, which the detector refused ("records must
+// be in increasing cpp") and the event engine wrote as duplicate samples (sample_every_cpp below
+// 2/N).
+TEST(CliRun, RecordsAreNewStatesAtTheirCpp) {
+  struct Case {
+    std::string args;
+    double every, overshoot;
+  } cases[] = {
+      // soft: a look every few steps near the target, each step ~0.04 cpp (measured gaps <= 1.27 cpp)
+      {"--engine soft --kokkos-threads=1 --set engine.overlap=0.1 --set engine.steps_per_contact=10 --set run.cpp=80", 1.0, 0.5},
+      // event: one collision, 2/N = 0.0088 cpp at N = 228
+      {"--set run.sample_every_cpp=0.004 --set analysis.modes_every_cpp=0.004 --set run.cpp=80", 0.004, 2.0 / 228 + 1e-9},
+  };
+  for (const auto& c : cases) {
+    const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_records.h5";
+    std::remove(h5.c_str());
+    const auto r = run("run " + write_scene("records", kRunScene) + " --json " + c.args + " --out " + h5);
+    ASSERT_EQ(r.status, 0) << c.args << "\n" << r.out;
+    EXPECT_TRUE(has_key(r.out, "vortex_unstable")) << r.out;
+    for (const char* d : {"/observables/cpp/value", "/observables/modes/cpp/value"}) {
+      const auto cpp = granmix::io::h5_read_doubles(h5, d);
+      ASSERT_GT(cpp.size(), 10u) << d;
+      double gap = 0;
+      for (std::size_t k = 1; k < cpp.size(); ++k) {
+        EXPECT_GT(cpp[k], cpp[k - 1]) << c.args << " " << d << " record " << k;
+        gap = std::max(gap, cpp[k] - cpp[k - 1]);
+      }
+      EXPECT_LE(gap, c.every + c.overshoot) << c.args << " " << d;
+    }
+    std::remove(h5.c_str());
+  }
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;

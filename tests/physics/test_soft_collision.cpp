@@ -261,14 +261,14 @@ TEST(SoftCollision, LargeSizeRatioIsCheckedInTheOverlapsUnit) {
   EXPECT_LT(worst, sc.engine.overlap_limit * sc.engine.overlap);
 }
 
-// Contacts so stiff (engine.overlap = 1e-9) that a collision takes ~10^7 steps in a box of 250:
-// after 1000 steps without one (~1e-4 expected), the run stops with the steps a collision takes
+// Contacts so stiff (engine.overlap = 1e-8) that a collision takes ~3 x 10^7 steps in a box of 250:
+// after 1000 steps without one (~3e-5 expected), the run stops with the steps a collision takes
 // and the keys to change, not with "does not collide".
 TEST(SoftCollision, TooStiffRunStopsWithTheStepsACollisionTakes) {
   granmix::core::Scene sc;
   sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
   sc.engine.kind = "soft";
-  sc.engine.overlap = 1e-9;
+  sc.engine.overlap = 1e-8;
   const auto box = granmix::core::box_for_count(sc.mixture, 250);
   SoftEngine<TestExecSpace> e(sc, box, 3);
   e.set_stall_steps(1000);
@@ -281,6 +281,46 @@ TEST(SoftCollision, TooStiffRunStopsWithTheStepsACollisionTakes) {
   const auto st = e.stats();
   EXPECT_GE(st.steps, 1000u);
   EXPECT_GT(st.wall_seconds_stepping, 0.0);
+}
+
+// Settings no run gets through are refused when the engine is made (core::InputError, status 2
+// from the CLI), not found after 10^7 steps or at the first one: a collision that would take more
+// than 20 x 10^7 steps (overlap 1e-9 here: ~3e8 by the dilute-gas estimate; before 2026-12-22
+// overlap = 1e-300 stepped 20 s with dt = 0), a time step that underflows to 0, and a skin the
+// fastest particle crosses in two steps (skin = 1e-9: "moved ... > skin" at step 1).
+TEST(SoftCollision, HopelessSettingsAreRefusedAtStartUp) {
+  struct Case {
+    double overlap, skin;
+    const char* expect;
+  } cases[] = {
+      {1e-9, 0.3, "a collision would take about"},
+      {1e-300, 0.3, "gives a time step dt = 0"},
+      {0.005, 1e-9, "engine.skin = 1e-09"},
+  };
+  for (const auto& c : cases) {
+    granmix::core::Scene sc;
+    sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
+    sc.engine.kind = "soft";
+    sc.engine.overlap = c.overlap;
+    sc.engine.skin = c.skin;
+    const auto box = granmix::core::box_for_count(sc.mixture, 250);
+    std::string msg;
+    try {
+      SoftEngine<TestExecSpace> e(sc, box, 3);
+    } catch (const granmix::core::InputError& err) {
+      msg = err.what();
+    }
+    EXPECT_NE(msg.find(c.expect), std::string::npos) << c.overlap << " " << c.skin << ": " << msg;
+  }
+  // the defaults are not refused, nor the stiffest step the scene allows
+  for (const auto& [overlap, spc] : {std::pair<double, int>{0.005, 50}, {0.1, 10}}) {
+    granmix::core::Scene sc;
+    sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
+    sc.engine.kind = "soft";
+    sc.engine.overlap = overlap;
+    sc.engine.steps_per_contact = spc;
+    EXPECT_NO_THROW(SoftEngine<TestExecSpace>(sc, granmix::core::box_for_count(sc.mixture, 250), 3));
+  }
 }
 
 // Every particle with the same velocity: no pair ever approaches. At the default hardness a

@@ -41,6 +41,8 @@ class Engine {
   virtual void advance_to_cpp(double cpp) = 0;
   virtual Observables observe() const = 0;
   virtual core::Snapshot snapshot() const = 0;
+  /// Collisions per particle since cooling started (Observables::cpp), without the rest of observe().
+  virtual double cpp() const = 0;
 };
 
 }  // namespace granmix::engine

@@ -91,6 +91,7 @@ class EventEngine final : public Engine {
   void advance_to_cpp(double cpp) override;
   Observables observe() const override;
   core::Snapshot snapshot() const override;
+  double cpp() const override;
 
   /// Execute exactly n more collisions (stale events and cell crossings do not count).
   void advance_collisions(std::uint64_t n);

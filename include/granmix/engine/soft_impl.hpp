@@ -345,6 +345,31 @@ class SoftEngine final : public SoftEngineBase {
     if (cut_max >= 0.5 * L_)
       throw core::InputError("soft engine: the box side L = " + num(L_) + " must exceed twice the largest cutoff " +
                              num(cut_max) + " (sigma_ij + skin); enlarge the box or reduce engine.skin");
+    // Settings no run can get through, refused here rather than found after 1e7 steps (tens of
+    // seconds; engine.overlap = 1e-300 stepped with dt = 0 for 20 s before its stop) or at the
+    // first step (engine.skin = 1e-9: "a particle may have moved ... > skin" at step 1).
+    if (!(dt_ > 0.0) || !std::isfinite(dt_))
+      throw core::InputError("engine.overlap = " + num(e.overlap) + " gives a time step dt = " + num(dt_) +
+                             " (the contact time underflows: contacts too stiff to integrate); raise engine.overlap");
+    {
+      const double per_step = dilute_contacts_per_step(T0_);
+      const double limit = 20.0 * static_cast<double>(stall_steps_);
+      if (!(per_step * limit >= 1.0))
+        throw core::InputError("soft engine: a collision would take about " + num(1.0 / per_step) +
+                               " steps (dilute-gas estimate at dt = " + num(dt_) + ", engine.overlap = " + num(e.overlap) +
+                               ", mixture.phi = " + num(m.phi) + ", N = " + std::to_string(N_) + "), more than " +
+                               num(limit) + ": raise engine.overlap (steps per collision scale as 1/overlap), lower " +
+                               "engine.steps_per_contact, raise mixture.phi or box.N");
+      double v2 = 0;
+      for (std::size_t i = 0; i < init.vx.size(); ++i)
+        v2 = std::max(v2, init.vx[i] * init.vx[i] + init.vy[i] * init.vy[i] + init.vz[i] * init.vz[i]);
+      const double travel = std::sqrt(v2) * dt_;
+      if (!(travel <= 0.5 * skin_))
+        throw core::InputError("engine.skin = " + num(e.skin) + " (x sigma12 = " + num(skin_) +
+                               ") is less than two steps' travel of the fastest particle (" + num(travel) +
+                               " per step at dt = " + num(dt_) + "): the neighbour list would be rebuilt every step or " +
+                               "outrun; raise engine.skin (default 0.3)");
+    }
     {  // size classes: one cell grid for species of equal cutoffs (kernels/neighbor.hpp)
       std::vector<double> cut(static_cast<std::size_t>(S_ * S_));
       for (int a = 0; a < S_; ++a)
@@ -703,6 +728,7 @@ class SoftEngine final : public SoftEngineBase {
     return kernels::min_contact_gap(exec_, x_, y_, z_, species_, pairs_.sigma, list_, L_);
   }
 
+  double cpp() const override { return cpp_now(); }
   double cpp_now() const {
     const auto st = host_state();
     double c = 0;
@@ -722,7 +748,11 @@ class SoftEngine final : public SoftEngineBase {
     } clock{wall_};
     double cpp = cpp_now();
     std::uint64_t since = 0;
-    double rate = 0;  // cpp per step
+    // cpp per step: the last call's measured rate, and before any the dilute-gas estimate (a
+    // lower bound, chi_ij >= 1). A call that started from no estimate stepped check_every_ (200)
+    // steps before its first look, so with stiff-step settings (engine.overlap = 0.1, 10 steps per
+    // contact: 200 steps ~ 8 cpp at N = 228) every record overshot its cpp by that much.
+    double rate = rate_ > 0 ? rate_ : 2.0 * dilute_contacts_per_step() / N_;
     const std::uint64_t start_steps = steps_;
     const double start_cpp = cpp;
     while (cpp < target) {
@@ -743,7 +773,7 @@ class SoftEngine final : public SoftEngineBase {
       since += done;
       check();
       cpp = cpp_now();
-      if (steps_ > start_steps) rate = (cpp - start_cpp) / static_cast<double>(steps_ - start_steps);
+      if (steps_ > start_steps && cpp > start_cpp) rate = rate_ = (cpp - start_cpp) / static_cast<double>(steps_ - start_steps);
       if (since > stall_steps_ && cpp == start_cpp) no_contact(since);
       if (cpp < target && core::interrupted()) core::throw_interrupted(cpp, equilibrating_);
     }
@@ -753,9 +783,13 @@ class SoftEngine final : public SoftEngineBase {
   /// the integrated velocities: 1/2 sum_ij N_i n_j sigma_ij^2 sqrt(8 pi T (1/m_i + 1/m_j)) dt.
   /// A lower bound on the Enskog rate (chi_ij >= 1), so the expected contacts are at least this.
   double dilute_contacts_per_step() const {
-    const auto& m = scene_.mixture;
     double T = host_state()[SoftState::kT];
     if (!(T > 0) || !std::isfinite(T)) T = T0_;
+    return dilute_contacts_per_step(T);
+  }
+  /// The same at temperature T.
+  double dilute_contacts_per_step(double T) const {
+    const auto& m = scene_.mixture;
     const double V = L_ * L_ * L_;
     double rate = 0;
     for (int a = 0; a < S_; ++a)
@@ -841,6 +875,7 @@ class SoftEngine final : public SoftEngineBase {
   std::uint64_t steps_ = 0, builds_ = 0;
   std::uint64_t check_every_ = 200, stall_steps_ = 10000000;
   double max_overlap_seen_ = 0, wall_ = 0, energy0_ = 0, energy_tolerance_ = 1e-3;
+  double rate_ = 0;  ///< cpp per step measured by the last advance (advance_counting)
 };
 
 }  // namespace granmix::engine
