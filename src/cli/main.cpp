@@ -243,16 +243,52 @@ int theory_cmd(const TheoryArgs& a) {
 
 }  // namespace
 
+/// A --kokkos-* flag is passed to Kokkos only if Kokkos 3.4 or 4.x knows it, with its value after
+/// '=': Kokkos ignores flags it does not know, so `--kokkos-thread=1` ran on every thread, and
+/// `--kokkos-threads 2` left "2" to the command line ("The following argument was not expected").
+void check_kokkos_flag(const std::string& arg) {
+  // flags with a value (Kokkos 3.4 and 4.x), and the switches
+  static const std::vector<std::string> valued = {"--kokkos-threads",       "--kokkos-num-threads", "--kokkos-numa",
+                                                  "--kokkos-device-id",     "--kokkos-num-devices", "--kokkos-ndevices",
+                                                  "--kokkos-map-device-id-by", "--kokkos-tools-library",
+                                                  "--kokkos-tools-libs",    "--kokkos-tools-args"};
+  static const std::vector<std::string> switches = {"--kokkos-help", "--kokkos-disable-warnings",
+                                                    "--kokkos-tune-internals", "--kokkos-tools-help",
+                                                    "--kokkos-print-configuration"};
+  const std::string name = arg.substr(0, arg.find('='));
+  const bool has_value = arg.find('=') != std::string::npos;
+  if (std::find(valued.begin(), valued.end(), name) != valued.end()) {
+    if (!has_value) throw InputError(name + " needs its value after '=' (e.g. " + name + "=2)");
+    return;
+  }
+  if (std::find(switches.begin(), switches.end(), name) != switches.end()) return;
+  std::string best;
+  std::size_t d = 4;
+  for (const auto* list : {&valued, &switches})
+    for (const auto& k : *list)
+      if (io::edit_distance(name, k) < d) d = io::edit_distance(name, k), best = k;
+  throw InputError("unknown Kokkos flag " + arg + (best.empty() ? std::string() : " (did you mean " + best + "?)") +
+                   "; Kokkos' flags: --kokkos-threads=N (--kokkos-num-threads=N in Kokkos 4), --kokkos-device-id=K, " +
+                   "--kokkos-help, ... (--kokkos-help lists them)");
+}
+
 int main(int argc, char** argv) {
   // Kokkos's own flags (--kokkos-threads, --kokkos-num-threads, ...) pass through to Kokkos when
   // the soft engine starts it; CLI11 never sees them.
   std::vector<std::string> kokkos_args;
   std::vector<char*> args;
   for (int i = 0; i < argc; ++i) {
-    if (i > 0 && std::string(argv[i]).rfind("--kokkos-", 0) == 0)
+    if (i > 0 && std::string(argv[i]).rfind("--kokkos-", 0) == 0) {
+      try {
+        check_kokkos_flag(argv[i]);
+      } catch (const InputError& e) {
+        std::cerr << "granmix: error: " << e.what() << "\n";
+        return 2;
+      }
       kokkos_args.emplace_back(argv[i]);
-    else
+    } else {
       args.push_back(argv[i]);
+    }
   }
   argc = static_cast<int>(args.size());
   argv = args.data();
@@ -296,7 +332,8 @@ int main(int argc, char** argv) {
   auto add_run_options = [&ra](CLI::App* c) {
     c->add_option("SCENE", ra.scene, "scene file (TOML)")->required();
     c->add_option("--set", ra.sets, "override a scene key: section.key=value (repeatable)");
-    c->add_option("--engine", ra.engine, "event or soft (overrides engine.kind)");
+    c->add_option_function<std::string>("--engine", [&ra](const std::string& v) { ra.engine = v; },
+                                        "event or soft (overrides engine.kind)");
     c->add_option("--out", ra.out, "HDF5 output file (overrides output.file)");
     c->add_option_function<std::string>("--replicates", [&ra](const std::string& v) { ra.replicates = v; },
                                         "independent seeds run.seed, run.seed+1, ... (overrides run.replicates)");

@@ -65,7 +65,7 @@ struct MaybeKokkos {
 
 core::Scene load(const RunArgs& a) {
   std::vector<std::string> sets = a.sets;
-  if (!a.engine.empty()) sets.push_back("engine.kind=" + a.engine);
+  if (a.engine) sets.push_back("engine.kind=" + io::toml_quote(*a.engine));  // "" too: the scene check names it
   if (!a.out.empty()) sets.push_back("output.file=" + io::toml_quote(a.out));
   // an integer's digits go to the scene key, whose check names its allowed range
   // (100000000000: "outside the allowed range [1, 100000]"); anything else is refused here

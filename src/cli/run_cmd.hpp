@@ -9,7 +9,7 @@ namespace granmix::cli {
 struct RunArgs {
   std::string scene;
   std::vector<std::string> sets;
-  std::string engine;  ///< overrides engine.kind when set
+  std::optional<std::string> engine;  ///< --engine (given, even empty: overrides engine.kind)
   std::string out;     ///< overrides output.file when set
   bool json = false;
   /// --replicates and --threads: override run.replicates and run.threads when given, checked

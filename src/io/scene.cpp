@@ -49,7 +49,7 @@ const std::vector<KeyInfo> kKeys = {
     {"box", "N", "integer", "or the total particle number, in [2, 2147483647]"},
     {"box", "L_over_L_vortex", "float", "or the side in units of the theory's L_vortex, > 0 (cooling mixtures only)"},
     {"engine", "kind", "string", "\"event\" (exact hard spheres) or \"soft\" (Kokkos spring-dashpot); default \"event\""},
-    {"engine", "tc", "float", "TC model time in Enskog mean free times, [0, 0.1]; 0 turns it off; default 1e-5"},
+    {"engine", "tc", "float", "event engine: TC model time in Enskog mean free times, [0, 0.1]; 0 turns it off; default 1e-5"},
     {"engine", "reference", "bool", "event engine: slow exact all-pairs reference mode; default false"},
     {"engine", "simd", "string", "event engine: pair-time loop \"auto\" (the widest this CPU runs), \"avx512\" or \"sse2\"; bitwise the same results; default \"auto\""},
     {"engine", "overlap", "float", "soft engine: target overlap delta/sigma12 at sqrt(3T/mu_ij), (0, 0.1]; default 0.005"},
@@ -288,8 +288,9 @@ void apply_override(toml::table& root, const std::string& assignment) {
 std::vector<double> restitution(const Reader& r, std::size_t s) {
   for (const char* key : {"alpha11", "alpha22", "alpha12"})
     if (r.has("mixture", key) && s != 2)
-      throw InputError(std::string("mixture.") + key + " is for two species; give mixture.alpha as a " +
-                       std::to_string(s) + "x" + std::to_string(s) + " matrix");
+      throw InputError(std::string("mixture.") + key + " is for two species; give mixture.alpha as " +
+                       (s == 1 ? std::string("one number") :
+                                 "a " + std::to_string(s) + "x" + std::to_string(s) + " matrix"));
   std::vector<double> alpha(s * s, 0.0);
   const std::string shape = std::to_string(s) + "x" + std::to_string(s);
   const toml::node* a = r.get("mixture", "alpha");
@@ -316,6 +317,12 @@ std::vector<double> restitution(const Reader& r, std::size_t s) {
   if (s == 2) {
     const int idx[3][2] = {{0, 0}, {1, 1}, {0, 1}};
     const char* names[3] = {"alpha11", "alpha22", "alpha12"};
+    // a matrix gives every entry: an alpha_ij beside it would silently replace one of them
+    if (a && a->is_array())
+      for (const char* key : names)
+        if (r.has("mixture", key))
+          throw InputError(std::string("mixture.") + key + " and the matrix mixture.alpha both give that entry: " +
+                           "give one of them (a common mixture.alpha with per-pair alpha11/alpha22/alpha12, or the matrix)");
     for (int k = 0; k < 3; ++k)
       if (r.has("mixture", names[k])) {
         const double v = r.number("mixture", names[k], 1.0, 0.0, 1.0, true, false, "(0, 1]");

@@ -733,6 +733,12 @@ TEST(CliRun, OutOfRangeFlagsAreErrors) {
       {"modes " + f + " --replicates 0", "run.replicates = 0 is outside the allowed range"},
       {"spectrum /nonexistent.h5 --grid -5", "--grid: -5 is outside the allowed range: an even M in [4, 1024]"},
       {"spectrum /nonexistent.h5 --grid 3", "--grid: 3 is outside the allowed range"},
+      // an empty --engine was taken as not given (the scene's engine ran)
+      {"run " + f + " --engine ''", "engine.kind = \"\" is not allowed; allowed values: \"event\", \"soft\""},
+      // Kokkos ignores flags it does not know: --kokkos-thread=1 ran on every thread
+      {"run " + f + " --engine soft --kokkos-thread=1", "unknown Kokkos flag --kokkos-thread=1 (did you mean --kokkos-threads?)"},
+      {"run " + f + " --engine soft --kokkos-foo=1", "unknown Kokkos flag --kokkos-foo=1"},
+      {"run " + f + " --engine soft --kokkos-threads 2", "--kokkos-threads needs its value after '=' (e.g. --kokkos-threads=2)"},
   };
   for (const auto& c : cases) {
     const auto r = run(c.args);

@@ -61,7 +61,7 @@ TEST(Scene, PerPairAlphaOverridesCommon) {
 
 // `scene keys` offers mixture.alpha as "float or matrix" for every form: the binary shorthand takes
 // a 2 x 2 matrix too (before 2026-12-22: "mixture.alpha must be a number, got array"), equal to the
-// same entries given as alpha11 / alpha22 / alpha12, which still override it; a matrix that is not
+// same entries given as alpha11 / alpha22 / alpha12 (not both at once); a matrix that is not
 // symmetric, has an entry out of range or the wrong shape is refused naming it.
 TEST(Scene, BinaryShorthandTakesAnAlphaMatrix) {
   const auto m = parse_scene(kBase, "t", {"mixture.alpha=[[0.9, 0.8], [0.8, 0.7]]"}).mixture;
@@ -70,8 +70,10 @@ TEST(Scene, BinaryShorthandTakesAnAlphaMatrix) {
   EXPECT_DOUBLE_EQ(m.alpha_ij(0, 0), 0.9);
   EXPECT_DOUBLE_EQ(m.alpha_ij(1, 1), 0.7);
   EXPECT_DOUBLE_EQ(m.alpha_ij(0, 1), 0.8);
-  const auto o = parse_scene(kBase, "t", {"mixture.alpha=[[0.9, 0.8], [0.8, 0.7]]", "mixture.alpha12=0.6"}).mixture;
-  EXPECT_DOUBLE_EQ(o.alpha_ij(1, 0), 0.6);
+  // a matrix and an alpha_ij beside it give that entry twice (helper probe: the general form took
+  // alpha12 over the matrix silently)
+  EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=[[0.9, 0.8], [0.8, 0.7]]", "mixture.alpha12=0.6"}),
+                       "mixture.alpha12 and the matrix mixture.alpha both give that entry"));
   EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=[[0.9, 0.8], [0.7, 0.7]]"}), "must be symmetric (alpha12 = 0.8 but alpha21 = 0.7)"));
   EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=[[0.9, 0.8], [0.8, 1.7]]"}), "mixture.alpha22 = 1.7 is outside the allowed range (0, 1]"));
   EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=[[0.9, 0.8, 0.8], [0.8, 0.7]]"}), "mixture.alpha must be a number or a 2x2 matrix (row 1)"));
