@@ -154,6 +154,24 @@ TEST(SoftCollision, ElasticEnergyConserved) {
   EXPECT_LT(std::abs(e1 - e0), 2e-4 * e0) << "e0 " << e0 << " e1 " << e1;
 }
 
+// The elastic energy check allows the integrator's random walk: three particles in a box of
+// 2.601 sigma (the smallest the soft engine takes), elastic, no rescaling, 40 cpp (60 contacts):
+// the energy wanders by up to 2.3e-3 at the default 50 steps per contact (measured, 6 seeds), and
+// a fixed limit of 1e-3 stopped 4 of these 6 runs (probing: 26 of 30 replicates of `granmix run`
+// within 35 cpp). The limit now grows as 7.5e-3 T sqrt(contacts) (soft_impl.hpp, check()).
+TEST(SoftCollision, SmallElasticBoxIsNotStoppedByTheEnergyWalk) {
+  for (std::uint64_t seed = 1; seed <= 6; ++seed) {
+    granmix::core::Scene sc;
+    sc.mixture = granmix::core::Mixture::monodisperse(0.1, 1.0);
+    sc.engine.kind = "soft";
+    sc.run.rescale = false;
+    const auto box = granmix::core::box_for_side(sc.mixture, 2.601);
+    ASSERT_EQ(box.N, 3);
+    SoftEngine<TestExecSpace> e(sc, box, seed);
+    EXPECT_NO_THROW(e.advance_to_cpp(40.0)) << "seed " << seed;
+  }
+}
+
 // With velocity rescaling (the default) an elastic gas must not cool either: the unscaled
 // temperature stays where it started. Before 2026-12-22 the rescaling held the kinetic energy
 // alone at its target, and each contact's passage of energy into the spring and back lost

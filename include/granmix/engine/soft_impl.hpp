@@ -127,6 +127,7 @@ class SoftEngine final : public SoftEngineBase {
 
   /// Steps without any contact after which a run stops (default 10^7; tests).
   void set_stall_steps(std::uint64_t n) { stall_steps_ = n; }
+  void set_energy_tolerance(double t) { energy_tolerance_ = t; }
 
   /// Advance a fixed number of steps (tests, benchmarks).
   void step_n(std::uint64_t n) {
@@ -691,11 +692,26 @@ class SoftEngine final : public SoftEngineBase {
                            "); the contacts are too soft for these speeds (lower engine.overlap)");
     }
     if (elastic_ && !rescale_ && !equilibrating_) {
+      // Each contact leaves the integrator an energy error of random sign, ~(omega dt)^2: the
+      // total wanders as a random walk in the contacts C. Measured (6 seeds each, 40 cpp of an
+      // elastic gas at phi = 0.1): the largest |dE| / (T sqrt(C)) 1.3-1.6e-3 at 50 steps per contact
+      // for N = 3, 10, 40 and 250 alike, ~1e-4 at 200 (so ~1/steps_per_contact^2). The limit is the
+      // larger of energy_tolerance_ (1e-3 of the energy) and 5x that largest walk, 7.5e-3 (50 /
+      // steps_per_contact)^2 T sqrt(C): a fixed 1e-3 stopped valid small or long runs (N = 3: 26 of
+      // 30 replicates within 35 cpp; N = 250 would pass 1e-3 after ~2000 cpp), while an unstable
+      // step (energy growing per contact) still passes the walk within tens of contacts.
       const double E = total_energy();
-      if (std::abs(E - energy0_) > energy_tolerance_ * std::abs(energy0_))
+      double contacts = 0;
+      for (int p = 0; p < S_ * S_; ++p) contacts += st[SoftState::kContacts + p];
+      const double r = 50.0 / static_cast<double>(scene_.engine.steps_per_contact);
+      const double walk = 7.5e-3 * r * r * std::sqrt(std::max(contacts, 1.0)) * T0_;
+      const double limit_abs = std::max(energy_tolerance_ * std::abs(energy0_), walk);
+      if (std::abs(E - energy0_) > limit_abs)
         throw core::RunError("soft engine: total energy of an elastic run drifted by " +
-                             num((E - energy0_) / energy0_) + " (limit " + num(energy_tolerance_) + ") by step " +
-                             std::to_string(steps_) + "; raise engine.steps_per_contact");
+                             num((E - energy0_) / energy0_) + " (limit " + num(limit_abs / std::abs(energy0_)) +
+                             ": the larger of " + num(energy_tolerance_) + " and 5x the integration error's random " +
+                             "walk over " + num(contacts) + " contacts) by step " + std::to_string(steps_) +
+                             "; raise engine.steps_per_contact");
     }
   }
 
