@@ -321,7 +321,35 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   std::unique_ptr<io::H5Writer> h5;
   if (!sc.output.file.empty()) h5 = std::make_unique<io::H5Writer>(sc.output.file);  // fail before running
   const auto t0 = std::chrono::steady_clock::now();
-  const engine::ReplicateResult res = engine::run_replicates(sc, box, opt);
+  engine::ReplicateResult res;
+  try {
+    res = engine::run_replicates(sc, box, opt);
+  } catch (const core::RunError& e) {
+    if (!core::interrupted()) throw;
+    // A signal before any replicate had started (the initial state, an equilibration): the file
+    // and the JSON still say what was asked and why nothing ran (before 2026-12-22 the file held
+    // only h5md/ and --json printed nothing).
+    Figures fig;
+    fig.text("engine", sc.engine.kind);
+    fig.integer("N", static_cast<double>(box.N));
+    fig.number("L_over_sigma12", box.L_over_sigma_ref);
+    fig.integer("replicates", 0);
+    fig.number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
+    if (!sc.output.file.empty()) fig.text("output", sc.output.file);
+    fig.text("error", e.what());
+    if (h5) {
+      h5->scene(io::scene_to_toml(sc));
+      write_theory(*h5, th);
+      fig.to_attributes(*h5, "granmix/summary");
+    }
+    if (a.json) {
+      io::JsonObject j;
+      fig.to_json(j);
+      std::cout << j.str() << "\n";
+    }
+    std::cerr << "granmix: run stopped: " << e.what() << (h5 ? " (output written up to there)" : "") << "\n";
+    return core::stopped_exit_status();
+  }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   // the replicates that ran: all of them, or those that had started when a signal stopped the run
   const int R = static_cast<int>(res.runs.size());

@@ -194,7 +194,8 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
   const double L = box.L;
   const double smax = *std::max_element(m.diameter.begin(), m.diameter.end());
   if (!(L > 2.0 * smax))
-    throw InputError("initial state: box side " + num(L) + " must exceed twice the largest diameter " + num(smax));
+    throw InputError("initial state: box side " + num(L) + " must exceed twice the largest diameter " + num(smax) +
+                     "; raise the box (box.N, box.L_over_sigma12 or box.L_over_L_vortex)");
   const std::size_t N = static_cast<std::size_t>(box.N);
   out.L = L;
   out.species.resize(N);

@@ -265,6 +265,11 @@ void apply_override(toml::table& root, const std::string& assignment) {
     parsed = toml::table{};
     parsed.insert("v", value);  // a bare word: take it as a string
   }
+  // one value only: `--set $'mixture.alpha=0.7\nrun.cpp=5'` parsed as two keys, applied the first
+  // and dropped the second silently
+  if (parsed.size() != 1 || !parsed.contains("v"))
+    throw InputError("--set " + assignment + ": the value must be one TOML value (it holds a newline and more keys); " +
+                     "give each key its own --set");
   if (!root.contains(section)) root.insert(section, toml::table{});
   auto* sec = root.get_as<toml::table>(section);
   if (!sec) throw InputError("--set " + assignment + ": [" + section + "] is not a table");
@@ -448,6 +453,13 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
   ru.skip_cpp = r.number("run", "skip_cpp", ru.skip_cpp, 0.0, 1e9, false, false, "[0, 1e9]");
   ru.replicates = static_cast<int>(r.integer("run", "replicates", ru.replicates, 1, 100000));
   ru.threads = static_cast<int>(r.integer("run", "threads", ru.threads, 0, 4096));
+  // replicate k runs seed + k: the last must be a seed the scene accepts (9223372036854775806 with
+  // 3 replicates wrote 2^63 into the replicates table, which --set run.seed then refused)
+  constexpr std::uint64_t kSeedMax = static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max());
+  if (ru.seed > kSeedMax - static_cast<std::uint64_t>(ru.replicates - 1))
+    throw InputError("run.seed = " + std::to_string(ru.seed) + " with run.replicates = " + std::to_string(ru.replicates) +
+                     ": the last replicate's seed, run.seed + run.replicates - 1, must be at most " +
+                     std::to_string(kSeedMax));
 
   auto& an = sc.analysis;
   an.vortex = r.boolean("analysis", "vortex", an.vortex);

@@ -80,6 +80,20 @@ TEST(Scene, BinaryShorthandTakesAnAlphaMatrix) {
   EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=[0.9, 0.8]"}), "mixture.alpha must be a number or a 2x2 matrix (row 1)"));
 }
 
+// A --set value is one TOML value: a newline inside it made a second key, which was dropped
+// silently (the first was applied).
+TEST(SceneErrors, SetValueHoldsOneValue) {
+  EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=0.7\nrun.cpp=5"}), "the value must be one TOML value"));
+  EXPECT_TRUE(mentions(error_of(kBase, {"mixture.alpha=0.7\nrun.cpp=5"}), "give each key its own --set"));
+}
+
+// The replicates' seeds run.seed + k stay in run.seed's range.
+TEST(SceneErrors, LastReplicateSeedInRange) {
+  EXPECT_TRUE(mentions(error_of(kBase, {"run.seed=9223372036854775806", "run.replicates=3"}),
+                       "the last replicate's seed, run.seed + run.replicates - 1, must be at most 9223372036854775807"));
+  EXPECT_EQ(error_of(kBase, {"run.seed=9223372036854775805", "run.replicates=3"}), "no error");
+}
+
 TEST(Scene, OverridesApply) {
   const auto sc = parse_scene(kBase, "t", {"engine.kind=soft", "run.cpp=12.5", "box.L_over_sigma12=9", "run.rescale=false"});
   EXPECT_EQ(sc.engine.kind, "soft");  // a bare word is a string
