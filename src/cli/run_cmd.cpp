@@ -482,7 +482,20 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
   // velocity array crashed this command, and species 1e9 asked for 8 GB of masses).
   auto bad = [&file](const std::string& what) { return InputError(file + ": " + what); };
   std::vector<std::size_t> shape, vshape;
-  const auto pos = io::h5_read_doubles(file, "/particles/all/position/value", &shape);
+  std::vector<double> pos;
+  try {
+    pos = io::h5_read_doubles(file, "/particles/all/position/value", &shape);
+  } catch (const InputError&) {
+    // a granmix run that stopped before its first snapshot (e.g. interrupted while it
+    // equilibrated) says why in its summary
+    std::string why;
+    try {
+      why = io::h5_read_string_attribute(file, "/granmix/summary", "error");
+    } catch (const InputError&) {
+    }
+    if (why.empty()) throw;
+    throw bad("no snapshot (/particles/all/position/value): the run stopped before it recorded one (" + why + ")");
+  }
   if (shape.size() != 3 || shape[2] != 3) throw bad("/particles/all/position/value is not [S][N][3]");
   const std::size_t S = shape[0], N = shape[1];
   if (S == 0 || N == 0) throw bad("/particles/all/position/value holds no snapshot (shape [" + std::to_string(S) + "][" + std::to_string(N) + "][3])");

@@ -362,4 +362,22 @@ double h5_read_attribute(const std::string& path, const std::string& group, cons
   return v;
 }
 
+std::string h5_read_string_attribute(const std::string& path, const std::string& group, const std::string& name) {
+  Handle f(open_for_reading(path), H5Fclose);
+  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
+  Handle g(H5Oopen(f, group.c_str(), H5P_DEFAULT), H5Oclose);
+  if (!g.ok()) throw core::InputError(path + " has no group " + group);
+  if (H5Aexists(g, name.c_str()) <= 0) throw core::InputError(path + ": " + group + " has no attribute " + name);
+  Handle a(H5Aopen(g, name.c_str(), H5P_DEFAULT), H5Aclose);
+  Handle type(a.ok() ? H5Aget_type(a) : -1, H5Tclose);
+  Handle space(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
+  if (!type.ok() || !space.ok() || H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) > 0 ||
+      H5Sget_simple_extent_npoints(space) != 1)
+    throw core::InputError(path + ": attribute " + name + " of " + group + " is not one fixed-length string");
+  std::string out(H5Tget_size(type), '\0');
+  if (H5Aread(a, type, out.data()) < 0) throw core::InputError(path + ": attribute " + name + " of " + group + " cannot be read");
+  out.resize(out.find('\0') == std::string::npos ? out.size() : out.find('\0'));
+  return out;
+}
+
 }  // namespace granmix::io

@@ -374,6 +374,24 @@ TEST(CliRun, InterruptWritesTheOutputSoFar) {
   EXPECT_EQ(snap_cpp.back(), sample_cpp.back());
 }
 
+// A run interrupted while it equilibrated has no snapshot: its file still holds the scene and
+// the summary with the error, and `spectrum` says why there is nothing to analyse (it named only
+// the missing dataset).
+TEST(CliRun, InterruptDuringEquilibrationIsExplainedBySpectrum) {
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_interrupt_eq.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + write_scene("run_int_eq", kRunScene) + " --out " + h5 +
+                         " --quiet --set run.equilibrate_cpp=1e6 --set box.N=2000",
+                     true, "timeout --preserve-status -s INT 2 ");
+  EXPECT_EQ(r.status, 130) << r.out;
+  EXPECT_NE(r.out.find("of the elastic equilibration"), std::string::npos) << r.out;
+  const auto s = run("spectrum " + h5);
+  EXPECT_EQ(s.status, 2) << s.out;
+  EXPECT_NE(s.out.find("the run stopped before it recorded one (replicate seed 3: interrupted by SIGINT"), std::string::npos)
+      << s.out;
+  std::remove(h5.c_str());
+}
+
 // An output file that cannot be written to the end (here a file-size limit, `ulimit -f 64` with
 // SIGXFSZ ignored, so that writes fail with EFBIG as on a full disk with ENOSPC) stops the run with
 // an error naming the file, the group and the system's reason (status 3). Before, the failed

@@ -58,5 +58,8 @@ std::string h5_read_string(const std::string& path, const std::string& dataset);
 /// Read a scalar double attribute of a group (e.g. /granmix/summary, "cpp"). Throws core::InputError
 /// when the group or the attribute is missing or not a number.
 double h5_read_attribute(const std::string& path, const std::string& group, const std::string& name);
+/// Read a fixed-length string attribute of a group (e.g. /granmix/summary, "error"). Throws
+/// core::InputError when it is missing or not one string.
+std::string h5_read_string_attribute(const std::string& path, const std::string& group, const std::string& name);
 
 }  // namespace granmix::io
