@@ -318,7 +318,7 @@ class EventEngine::Impl {
 
     queue_.assign(N_);  // keys set below; its links serve peculiar_kinetic_energy() as scratch till then
     KE_ = peculiar_kinetic_energy(nullptr);
-    KE_target_ = KE_;
+    KE_target_ = KE_check_ = KE_;
     update_temperature();
     {
       double sigma_min = kNever, m_min = kNever;
@@ -1194,7 +1194,50 @@ class EventEngine::Impl {
     queue_.update(i, ki);
     queue_.update(j, kj);
     update_temperature();
-    if (rescale_ && KE_ < kRescaleBelow * KE_target_) rescale_velocities();
+    if (KE_ < kRescaleBelow * KE_check_) {
+      if (rescale_)
+        rescale_velocities();
+      else
+        refresh_kinetic_energy();
+    }
+  }
+
+  /// Without rescaling: KE_ afresh from the velocities each time it has fallen 16-fold. It is kept
+  /// by subtracting each collision's dissipation, whose round-off is relative to the energy at the
+  /// start; after ~16 decades of cooling that was all that was left, T was floored at ~1e-16 of its
+  /// start, and with it tau, the Enskog rate, the TC time and the far range: tau grew as 1/sqrt(T),
+  /// collision_rate_over_enskog fell to 7e-5, the stall guard fired on a sound run ("less than 1e-9
+  /// mean free times" at 317 cpp of alpha = 0.8) and at alpha = 0.5 the events per collision grew
+  /// as 1/sqrt(T) (100 collisions per second at 450 cpp).
+  /// The centre-of-mass velocity is removed at the same time (a Galilean boost: every pair's
+  /// relative motion, and so every collision, is unchanged). It is the round-off remnant of the
+  /// zero total momentum, ~1e-17 of the initial speeds; once the peculiar speeds fall below it
+  /// (T ~ 1e-35 of the start, ~700 cpp at alpha = 0.8) the whole gas drifts across the cells faster
+  /// than its particles meet, and the cell crossings per collision grew as 1/sqrt(T) (an unscaled
+  /// run at alpha = 0.8 took 120 s to 925 cpp). Then every collision is predicted afresh, as at a
+  /// rescale: N predictions per 16-fold cooling.
+  __attribute__((noinline, cold)) void refresh_kinetic_energy() {
+    synchronise();
+    double V[3];
+    (void)peculiar_kinetic_energy(V);
+    for (std::int32_t i = 0; i < N_; ++i) {
+      p_[i].vx -= V[0];
+      p_[i].vy -= V[1];
+      p_[i].vz -= V[2];
+    }
+    KE_ = peculiar_kinetic_energy(nullptr);
+    KE_check_ = KE_;
+    // Doubles end near 1e-308: speeds, times and the partial temperatures lose their range well
+    // before (alpha = 0.5 reached T ~ 1e-300 of its start at ~3300 cpp and ended in "enskog:
+    // T_i[0] = inf", status 1). Stop with the reason while every figure is still sound.
+    if (!(KE_ > 1e-250 * KE_target_))
+      throw core::RunError("event engine: without rescaling the temperature fell below 1e-250 of its start (ln T/T0 = " +
+                           num(std::log(KE_ / KE_target_)) + "), near the end of double precision; " +
+                           "run.rescale = true (the default) has no such limit");
+    update_temperature();
+    set_rebase_time();
+    for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
+    requeue_all();
   }
 
   /// The next clock rebase, and far_time_ (set_collision()). Between two calls the temperature
@@ -1443,7 +1486,7 @@ class EventEngine::Impl {
     ln_scale_ = 0.0;
     KE_ = peculiar_kinetic_energy(nullptr);
     queue_.rebuild();  // relink after peculiar_kinetic_energy()'s use of the links
-    KE_target_ = KE_;
+    KE_target_ = KE_check_ = KE_;
     update_temperature();
     set_rebase_time();
   }
@@ -1592,6 +1635,7 @@ class EventEngine::Impl {
   std::size_t ncand_ = 0;
   // clocks and energy
   double now_ = 0, KE_ = 0, KE_target_ = 0, sqrtT_ = 0;  // KE_: peculiar (centre-of-mass frame)
+  double KE_check_ = 0;  ///< KE_ at which a rescale or (without rescaling) a fresh sum is next due, x 16
   double ln_scale_ = 0, t_unscaled_acc_ = 0, t_at_scale_ = 0, tau_ = 0, t_tau_ = 0;
   double clock_base_ = 0, rebase_at_ = 0, rebase_length_ = 0, m_min_ = 1;  // rebase_clock()
   std::vector<double> far_time_;  // per species pair: set_collision()'s filter (set_rebase_time())

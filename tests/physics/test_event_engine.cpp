@@ -424,6 +424,57 @@ TEST(EventEngine, StallStopsWithRunError) {
   EXPECT_GE(f.min_gap(), -kOverlapTol);
 }
 
+// Without rescaling the temperature falls by orders of magnitude (alpha = 0.5: e^-0.21 per cpp),
+// and nothing of hard-sphere dynamics depends on its scale. Before 2026-12-22 the kinetic energy
+// was kept only by subtracting each collision's dissipation, whose round-off is relative to the
+// starting energy: after ~16 decades T was floored at ~1e-16, and with it tau (1.2e6 instead of
+// ~88 at 300 cpp), the Enskog rate (collision_rate_over_enskog 7e-5), the stall guard (a false
+// "inelastic collapse" at 317 cpp of alpha = 0.8) and the far range; and once the peculiar speeds
+// fell below the round-off centre-of-mass drift (T ~ 1e-35) the cell crossings per collision grew
+// as 1/sqrt(T). Now the energy is summed afresh, and the drift removed, at every 16-fold cooling.
+// Checks at 300 cpp (T ~ 1e-28 of the start): tau per cpp over 100-300 equals that over 0-100
+// within 5 % (in the HCS d tau / dC is constant, tau's clock being the Enskog rate at the current
+// temperature; measured 0.2866 and 0.2919, the first with the 20-cpp transient), fewer than 5
+// events per collision (measured 3.34) and the momentum conserved.
+TEST(EventEngine, UnscaledRunKeepsItsClocksWhileTheTemperatureFalls) {
+  Scene sc;
+  sc.mixture = Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.5, 0.5, 0.5);
+  sc.run.rescale = false;
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 100);
+  EventEngine e(sc, box, 1);
+  e.advance_to_cpp(100);
+  const auto a = e.observe();
+  e.advance_to_cpp(300);
+  const auto b = e.observe();
+  std::printf("unscaled alpha = 0.5: ln T %.1f, tau per cpp %.4f (0-100) and %.4f (100-300), events/collision %.2f\n",
+              b.lnT_unscaled, a.tau / a.cpp, (b.tau - a.tau) / (b.cpp - a.cpp),
+              static_cast<double>(b.events - a.events) / (0.5 * (b.cpp - a.cpp) * box.N));
+  EXPECT_LT(b.lnT_unscaled, -50.0);  // the regime the test is about
+  EXPECT_NEAR((b.tau - a.tau) / (b.cpp - a.cpp), a.tau / a.cpp, 0.05 * a.tau / a.cpp);
+  EXPECT_LT(static_cast<double>(b.events - a.events) / (0.5 * (b.cpp - a.cpp) * box.N), 5.0);
+  EXPECT_LT(momentum_error(e), 1e-12);
+}
+
+// The temperature of an unscaled run can fall out of double precision's range: the run stops
+// with the reason at 1e-250 of its start (alpha = 0.5 reached ~1e-300 at ~3300 cpp and ended in
+// "internal error: enskog: T_i[0] = inf", status 1).
+TEST(EventEngine, UnscaledRunStopsBeforeTheTemperatureUnderflows) {
+  Scene sc;
+  sc.mixture = Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.5, 0.5, 0.5);
+  sc.run.rescale = false;
+  const BoxCount box = granmix::core::box_for_count(sc.mixture, 100);
+  EventEngine e(sc, box, 1);
+  std::string msg;
+  try {
+    e.advance_to_cpp(5000);
+  } catch (const granmix::core::RunError& err) {
+    msg = err.what();
+  }
+  EXPECT_NE(msg.find("without rescaling the temperature fell below 1e-250 of its start"), std::string::npos) << msg;
+  EXPECT_LT(e.observe().lnT_unscaled, std::log(1e-250));
+  EXPECT_GT(e.observe().lnT_unscaled, std::log(1e-300));
+}
+
 // A restitution so small (alpha12 = 1e-300) that a 1-2 collision leaves its pair no relative
 // speed: the pairs stick, the TC model makes every later collision elastic, and the clock stands
 // still. The stall guard's window (4 N + 1000 events, ~20 cpp here) is far shorter than a small
