@@ -45,15 +45,19 @@ int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) 
   granmix::engine::EventEngine a(sc.mixture, sc.engine, sc.run, init);
   sc.engine.simd = "avx512";
   granmix::engine::EventEngine b(sc.mixture, sc.engine, sc.run, init);
-  const auto t = granmix::bench::alternate_chunks(a, b, cpp, cpp >= 100 ? 1.0 : 0.5);
+  const double chunk = cpp >= 100 ? 1.0 : 0.5;
+  if (cpp < chunk)
+    throw granmix::bench::ArgError("simd=ab runs whole chunks of " + std::to_string(chunk) + " cpp: cpp must be at least that");
+  const auto t = granmix::bench::alternate_chunks(a, b, cpp, chunk);
   if (a.collisions() != b.collisions()) {
     std::fprintf(stderr, "bench_event: the two loops ran different dynamics (%llu against %llu collisions)\n",
                  static_cast<unsigned long long>(a.collisions()), static_cast<unsigned long long>(b.collisions()));
     return 1;
   }
   const double coll = static_cast<double>(a.collisions());
+  // the cpp the chunks ran (whole chunks: 1.3 asked runs 1.0), which the rates are of
   std::printf("N=%lld size_ratio=%g cpp=%g chunks=%zu collisions=%.0f\n", static_cast<long long>(box.N),
-              sc.mixture.diameter[0] / sc.mixture.diameter[1], cpp, t.ratio.size(), coll);
+              sc.mixture.diameter[0] / sc.mixture.diameter[1], 2.0 * coll / static_cast<double>(box.N), t.ratio.size(), coll);
   std::printf("sse2_collisions_per_second=%.4g avx512_collisions_per_second=%.4g\n", coll / t.ta, coll / t.tb);
   std::printf("time_ratio_sse2_over_avx512 median=%.3f quartiles=%.3f..%.3f\n", t.quantile(0.5), t.quantile(0.25),
               t.quantile(0.75));
@@ -63,11 +67,13 @@ int ab(granmix::core::Scene sc, const granmix::core::BoxCount& box, double cpp) 
 
 int main(int argc, char** argv) try {
   if (const int code = granmix::bench::usage_exit_code(argc, argv, "bench_event [N=32000] [size_ratio=1] [cpp=100] [reference=0] [simd=auto]"); code >= 0) return code;
-  const long long N = argc > 1 ? std::atoll(argv[1]) : 32000;
-  const double ratio = argc > 2 ? std::atof(argv[2]) : 1.0;
-  const double cpp = argc > 3 ? std::atof(argv[3]) : 100.0;
-  const bool reference = argc > 4 && std::atoi(argv[4]) != 0;
-  const std::string simd = argc > 5 ? argv[5] : "auto";  // engine.simd: auto, avx512, sse2
+  namespace gb = granmix::bench;
+  if (argc > 6) throw gb::ArgError(std::string("unexpected argument '") + argv[6] + "' (five at most)");
+  const long long N = argc > 1 ? gb::int_arg(argv[1], "N", 2, 2147483647LL) : 32000;
+  const double ratio = argc > 2 ? gb::num_arg(argv[2], "size_ratio", 0.0, 1e100, true, "(0, 1e100]") : 1.0;
+  const double cpp = argc > 3 ? gb::num_arg(argv[3], "cpp", 0.0, 1e9, true, "(0, 1e9]") : 100.0;
+  const bool reference = argc > 4 && gb::int_arg(argv[4], "reference", 0, 1) != 0;
+  const std::string simd = argc > 5 ? argv[5] : "auto";  // engine.simd: auto, avx512, sse2; ab
   const char* warm_env = std::getenv("GRANMIX_BENCH_WARM");
   const bool warm = warm_env != nullptr && std::strcmp(warm_env, "1") == 0;
   long long base = rss_bytes("VmRSS:");
@@ -102,8 +108,11 @@ int main(int argc, char** argv) try {
               static_cast<double>(peak - base) / static_cast<double>(N), base,
               warm ? ", after a 500-particle warm-up engine" : "");
   std::printf("engine_bytes_per_particle=%.1f\n", static_cast<double>(e.memory_bytes()) / static_cast<double>(N));
-  std::printf("min_gap=%.3g\n", e.min_gap());
-  return e.min_gap() < -1e-9 ? 1 : 0;
+  // the engine's overlap bound is 1e-9 sigma_ij, checked in each pair's diameter: an absolute
+  // bound failed large size ratios on their positions' round-off (size ratio 1e8: -1.5e-8)
+  const double g = e.min_gap_over_sigma();
+  std::printf("min_gap=%.3g min_gap_over_sigma=%.3g\n", e.min_gap(), g);
+  return g < -1e-9 ? 1 : 0;
 } catch (const std::exception& ex) {
   std::fprintf(stderr, "bench_event: %s\n", ex.what());
   return 2;

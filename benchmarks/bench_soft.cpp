@@ -28,6 +28,8 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <exception>
+#include <memory>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -35,6 +37,7 @@
 #include "granmix/core/mixture.hpp"
 #include "granmix/engine/soft_impl.hpp"
 #include "kernels/runtime.hpp"
+#include "driver_args.hpp"
 
 namespace {
 long peak_rss_bytes() {
@@ -52,26 +55,61 @@ double cpu_seconds() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  granmix::kernels::default_thread_binding();  // keeps stdout one JSON line
-  Kokkos::initialize(argc, argv);
-  int rc = 0;
-  {
-    long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
-    double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
-    double skin2 = -1.0;                   // --versus-skin (> 0: compare two skins)
-    std::string space = "auto";  // auto: as make_soft_engine; default: Kokkos's default space; serial
-    for (int i = 1; i + 1 < argc; ++i) {
-      if (!std::strcmp(argv[i], "--N")) N = std::atol(argv[++i]);
-      else if (!std::strcmp(argv[i], "--size-ratio")) size_ratio = std::atof(argv[++i]);
-      else if (!std::strcmp(argv[i], "--steps")) steps = std::atol(argv[++i]);
-      else if (!std::strcmp(argv[i], "--warmup")) warmup = std::atol(argv[++i]);
-      else if (!std::strcmp(argv[i], "--repeat")) repeat = std::atol(argv[++i]);
-      else if (!std::strcmp(argv[i], "--skin")) skin = std::atof(argv[++i]);
-      else if (!std::strcmp(argv[i], "--versus-skin")) skin2 = std::atof(argv[++i]);
-      else if (!std::strcmp(argv[i], "--shells")) shells = std::atol(argv[++i]);
-      else if (!std::strcmp(argv[i], "--mode-calls")) mode_calls = std::max(1L, std::atol(argv[++i]));
-      else if (!std::strcmp(argv[i], "--space")) space = argv[++i];
+  namespace gb = granmix::bench;
+  // The options are checked before Kokkos starts, each against its range (atol/atof read "abc"
+  // as 0, a negative --steps cast to unsigned ran for ever, --repeat 0 indexed an empty list,
+  // and the engine's InputErrors ended in std::terminate); the thread count through
+  // kernels::Runtime, which refuses the counts Kokkos cannot hold (--kokkos-threads=0 crashed).
+  long N = 32768, steps = 2000, warmup = 200, repeat = 3, shells = 4, mode_calls = 20;
+  double size_ratio = 1.0, skin = -1.0;  // skin < 0: the engine's default
+  double skin2 = -1.0;                   // --versus-skin (> 0: compare two skins)
+  std::string space = "auto";  // auto: as make_soft_engine; default: Kokkos's default space; serial
+  const char* usage =
+      "usage: bench_soft [--N 32768] [--size-ratio 1] [--steps 2000] [--warmup 200] [--repeat 3] [--skin 0.3]\n"
+      "                  [--shells 4] [--mode-calls 20] [--space auto|default|serial|compare] [--versus-skin S]\n"
+      "                  [Kokkos flags, e.g. --kokkos-threads=1]";
+  try {
+    for (int i = 1; i < argc; ++i) {
+      const std::string a = argv[i];
+      if (a == "--help" || a == "-h") {
+        std::printf("%s\n", usage);
+        return 0;
+      }
+      if (a.rfind("--kokkos-", 0) == 0) continue;  // Kokkos's own (checked by kernels::Runtime)
+      if (i + 1 >= argc) throw gb::ArgError(a + " needs a value\n" + usage);
+      const char* v = argv[++i];
+      if (a == "--N") N = static_cast<long>(gb::int_arg(v, "--N", 2, 2147483647LL));
+      else if (a == "--size-ratio") size_ratio = gb::num_arg(v, "--size-ratio", 0.0, 1e100, true, "(0, 1e100]");
+      else if (a == "--steps") steps = static_cast<long>(gb::int_arg(v, "--steps", 1, 1000000000000LL));
+      else if (a == "--warmup") warmup = static_cast<long>(gb::int_arg(v, "--warmup", 0, 1000000000000LL));
+      else if (a == "--repeat") repeat = static_cast<long>(gb::int_arg(v, "--repeat", 1, 1000000));
+      else if (a == "--skin") skin = gb::num_arg(v, "--skin", 0.0, 2.0, true, "(0, 2] (engine.skin)");
+      else if (a == "--versus-skin") skin2 = gb::num_arg(v, "--versus-skin", 0.0, 2.0, true, "(0, 2] (engine.skin)");
+      else if (a == "--shells") shells = static_cast<long>(gb::int_arg(v, "--shells", 1, 16));
+      else if (a == "--mode-calls") mode_calls = static_cast<long>(gb::int_arg(v, "--mode-calls", 1, 1000000));
+      else if (a == "--space") {
+        space = v;
+        if (space != "auto" && space != "default" && space != "serial" && space != "compare")
+          throw gb::ArgError("--space = '" + space + "' must be auto, default, serial or compare");
+      } else {
+        throw gb::ArgError("unknown option " + a + "\n" + usage);
+      }
     }
+    if (space == "compare" && skin2 > 0) throw gb::ArgError("--space compare and --versus-skin are two benchmarks: give one");
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_soft: %s\n", e.what());
+    return 2;
+  }
+  granmix::kernels::default_thread_binding();  // keeps stdout one JSON line
+  std::unique_ptr<granmix::kernels::Runtime> runtime;
+  try {
+    runtime = std::make_unique<granmix::kernels::Runtime>(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_soft: %s\n", e.what());
+    return 2;
+  }
+  int rc = 0;
+  try {
     granmix::core::Scene sc;
     sc.mixture = granmix::core::Mixture::binary(0.5, 2.0, size_ratio, 0.2, 0.9, 0.9, 0.9);
     sc.engine.kind = "soft";
@@ -223,7 +261,12 @@ int main(int argc, char** argv) {
     else
       run(Kokkos::DefaultExecutionSpace());
 #endif
+  } catch (const granmix::core::InputError& e) {
+    std::fprintf(stderr, "bench_soft: %s\n", e.what());
+    rc = 2;
+  } catch (const std::exception& e) {  // a run stopped (core::RunError), memory, ...
+    std::fprintf(stderr, "bench_soft: %s\n", e.what());
+    rc = 3;
   }
-  Kokkos::finalize();
-  return rc;
+  return rc;  // Kokkos finalised by the Runtime
 }

@@ -29,3 +29,11 @@ if(GIT_FOUND AND EXISTS ${PROJECT_SOURCE_DIR}/.git)
   set_tests_properties(bench.event_ab.quick PROPERTIES LABELS bench TIMEOUT 300
                        PASS_REGULAR_EXPRESSION "speed_build_over_rev total=[0-9.]+")
 endif()
+# Bad arguments are refused with status 2 and a message naming the argument and its range (atof
+# read "nan" as a cpp and printed events_per_collision=-nan with status 0; "2000x" ran as 2000).
+add_test(NAME bench.bench_event_bad_args
+         COMMAND bash -c "for a in '2000 1 nan' '2000x 1 5' '2000 1 5 abc' '2000 1 5 0 sse2 extra' '2000 1 0.1 0 ab'; do \
+                            out=$(\"$0\" $a 2>&1); rc=$?; echo \"[$a] rc=$rc $out\"; [ $rc -eq 2 ] || exit 1; \
+                            echo \"$out\" | grep -q 'must be\\|unexpected argument' || exit 1; done"
+                 $<TARGET_FILE:bench_event>)
+set_tests_properties(bench.bench_event_bad_args PROPERTIES LABELS bench TIMEOUT 120)

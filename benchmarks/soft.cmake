@@ -24,3 +24,11 @@ add_test(NAME bench.bench_soft_compare.quick
          COMMAND $<TARGET_FILE:bench_soft> --N 4000 --steps 20 --warmup 5 --repeat 2 --space compare --kokkos-threads=2)
 set_tests_properties(bench.bench_soft_compare.quick PROPERTIES LABELS bench TIMEOUT 300
                      PASS_REGULAR_EXPRESSION "\"bench\": \"soft_threads\".*\"ratio_median\": [0-9]")
+# Bad options are refused with status 2 before Kokkos starts (--repeat 0 crashed with SIGSEGV,
+# --steps -5 ran for ever, --N abc ended in std::terminate, --kokkos-threads=0 crashed).
+add_test(NAME bench.bench_soft_bad_args
+         COMMAND bash -c "for a in '--repeat 0' '--steps -5' '--N abc' '--shells 17' '--space bogus' '--bogus 1' '--kokkos-threads=0'; do \
+                            out=$(\"$0\" $a 2>&1); rc=$?; echo \"[$a] rc=$rc $out\"; [ $rc -eq 2 ] || exit 1; \
+                            echo \"$out\" | grep -q 'must be\\|unknown option\\|outside the allowed range' || exit 1; done"
+                 $<TARGET_FILE:bench_soft>)
+set_tests_properties(bench.bench_soft_bad_args PROPERTIES LABELS bench TIMEOUT 120)

@@ -4,18 +4,21 @@
 // Usage: write_lammps_data N SIZE_RATIO FILE
 #include <cmath>
 #include <cstdio>
+#include <exception>
+
+#include "driver_args.hpp"
 #include <cstdlib>
 
 #include "granmix/core/initial_state.hpp"
 #include "granmix/core/mixture.hpp"
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   if (argc != 4) {
     std::fprintf(stderr, "usage: %s N SIZE_RATIO FILE\n", argv[0]);
     return 2;
   }
-  const long N = std::atol(argv[1]);
-  const double R = std::atof(argv[2]);
+  const long N = static_cast<long>(granmix::bench::int_arg(argv[1], "N", 2, 2147483647LL));
+  const double R = granmix::bench::num_arg(argv[2], "SIZE_RATIO", 0.0, 1e100, true, "(0, 1e100]");
   const auto m = granmix::core::Mixture::binary(0.5, 2.0, R, 0.2, 0.9, 0.9, 0.9);
   const auto box = granmix::core::box_for_count(m, N);
   const auto s = granmix::core::make_initial_state(m, box, 1);
@@ -36,4 +39,7 @@ int main(int argc, char** argv) {
     std::fprintf(f, "%zu %.17g %.17g %.17g 0 0 0\n", i + 1, s.vx[i], s.vy[i], s.vz[i]);
   std::fclose(f);
   return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "write_lammps_data: %s\n", e.what());
+  return 2;
 }

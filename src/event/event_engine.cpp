@@ -1690,6 +1690,7 @@ void EventEngine::advance_collisions(std::uint64_t n) { impl_->advance_collision
 void EventEngine::record_collisions(bool on) { impl_->log_on_ = on; }
 const std::vector<CollisionRecord>& EventEngine::collision_log() const { return impl_->log_; }
 double EventEngine::min_gap() const { return impl_->min_gap_impl(false); }
+double EventEngine::min_gap_over_sigma() const { return impl_->min_gap_impl(true); }
 double EventEngine::kinetic_energy() const { return impl_->exact_kinetic_energy(); }
 void EventEngine::momentum(double p[3]) const {
   p[0] = p[1] = p[2] = 0.0;

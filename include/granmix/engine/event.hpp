@@ -100,6 +100,8 @@ class EventEngine final : public Engine {
   const std::vector<CollisionRecord>& collision_log() const;
   /// Smallest r_ij - sigma_ij over all pairs now (length; negative = overlap). Uses the cells.
   double min_gap() const;
+  /// Smallest (r_ij - sigma_ij) / sigma_ij over all pairs: the overlap in each pair's own diameter.
+  double min_gap_over_sigma() const;
   /// Total kinetic energy and momentum now (current, possibly rescaled, clock).
   double kinetic_energy() const;
   void momentum(double p[3]) const;
