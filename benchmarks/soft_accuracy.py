@@ -39,10 +39,25 @@ def run(scene, sets, replicates, extra):
         cmd += ["--set", s]
     cmd += extra
     t0 = time.monotonic()
-    out = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    d = json.loads(out)
+    r = subprocess.run(cmd, capture_output=True, text=True)
+    if r.returncode != 0:  # granmix's own message, not a CalledProcessError traceback
+        sys.exit(f"soft_accuracy: granmix failed (status {r.returncode}): {r.stderr.strip() or r.stdout.strip()}\n"
+                 f"  command: {' '.join(cmd)}")
+    d = json.loads(r.stdout)
     d["_wall"] = time.monotonic() - t0
+    # figures a run does not give (null: too short after run.skip_cpp) make no deviation
+    for k, _ in KEYS:
+        if d.get(k) is None or d.get(k + "_err") is None:
+            sys.exit(f"soft_accuracy: the run gave no {k} (or its error): run.cpp must exceed the scene's "
+                     f"run.skip_cpp by a few cpp\n  command: {' '.join(cmd)}")
     return d
+
+
+def number_list(text, kind, name):
+    try:
+        return [kind(x) for x in text.split(",")]
+    except ValueError:
+        sys.exit(f"soft_accuracy: --{name} = '{text}' must be a comma-separated list of numbers")
 
 
 def main():
@@ -58,8 +73,20 @@ def main():
     a = ap.parse_args()
     if not os.access(GRANMIX, os.X_OK):
         sys.exit(f"{GRANMIX} not found: build first (bash scripts/test.sh)")
-    overlaps = [float(x) for x in a.overlaps.split(",")]
-    steps = [int(x) for x in a.steps.split(",")]
+    overlaps = number_list(a.overlaps, float, "overlaps")
+    steps = number_list(a.steps, int, "steps")
+    # standard errors need two replicates; the thread count goes to both engines
+    if a.replicates < 2 or a.event_replicates < 2:
+        sys.exit("soft_accuracy: --replicates and --event-replicates must be at least 2 (standard errors)")
+    if a.threads < 1:
+        sys.exit("soft_accuracy: --threads must be at least 1")
+    if not (a.cpp == 0 or (a.cpp > 0 and math.isfinite(a.cpp))):
+        sys.exit(f"soft_accuracy: --cpp = {a.cpp} must be > 0 (or 0: the scene's run.cpp)")
+    if a.json:  # found out now, not after the sweep
+        try:
+            open(a.json, "a").close()
+        except OSError as e:
+            sys.exit(f"soft_accuracy: --json {a.json}: {e.strerror}")
 
     common = [f"run.cpp={a.cpp}"] if a.cpp > 0 else []
     ev = run(a.scene, common + ["engine.kind=event"], a.event_replicates, ["--threads", str(a.threads)])

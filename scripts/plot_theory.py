@@ -2,7 +2,7 @@
 """Draw the paper's four theory panels (Mitrano, Garzo & Hrenya 2014, Figs. 2a, 2b, 3a, 3b):
 L_vortex/sigma12 from the Enskog theory against m1/m2, sigma1/sigma2 and x1, for alpha = 0.9, 0.8, 0.7.
 
-Usage: plot_theory.py [--granmix build/bin/granmix] [--out out] [--mc PATH.csv]
+Usage: plot_theory.py [--granmix BUILD/bin/granmix] [--out out]
 Each curve is one `granmix theory --sweep` call; the CSV of every curve is written beside the PNG.
 """
 import argparse
@@ -31,19 +31,36 @@ PANELS = [
 STYLES = {"0.9": ("tab:blue", "-"), "0.8": ("tab:red", "--"), "0.7": ("black", "-.")}
 
 
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
 def sweep(granmix, flags, key, rng, alpha):
     cmd = [granmix, "theory", *flags, "--alpha", alpha, "--sweep", f"{key}={rng}"]
-    text = subprocess.run(cmd, check=True, capture_output=True, text=True).stdout
-    rows = list(csv.DictReader(io.StringIO(text)))
-    return text, [float(r[key]) for r in rows], [float(r["L_vortex_over_sigma12"]) for r in rows]
+    try:
+        r = subprocess.run(cmd, capture_output=True, text=True)
+    except OSError as e:
+        sys.exit(f"plot_theory: cannot run {granmix}: {e.strerror} (--granmix: the granmix binary)")
+    if r.returncode != 0:
+        sys.exit(f"plot_theory: {' '.join(cmd)} failed (status {r.returncode}): {r.stderr.strip()}")
+    rows = list(csv.DictReader(io.StringIO(r.stdout)))
+    # a program that prints no sweep (a wrong --granmix) would give empty plots
+    if not rows or key not in rows[0] or "L_vortex_over_sigma12" not in rows[0]:
+        sys.exit(f"plot_theory: {' '.join(cmd)} printed no sweep CSV (is --granmix the granmix binary?)")
+    return r.stdout, [float(x[key]) for x in rows], [float(x["L_vortex_over_sigma12"]) for x in rows]
 
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--granmix", default="build/bin/granmix")
+    ap.add_argument("--granmix", default=os.path.join(ROOT, "build", "bin", "granmix"),
+                    help="the granmix binary (default: this checkout's build/bin/granmix)")
     ap.add_argument("--out", default="out")
     args = ap.parse_args()
-    os.makedirs(args.out, exist_ok=True)
+    try:
+        os.makedirs(args.out, exist_ok=True)
+        open(os.path.join(args.out, ".plot_theory_write_test"), "w").close()
+        os.remove(os.path.join(args.out, ".plot_theory_write_test"))
+    except OSError as e:
+        sys.exit(f"plot_theory: --out {args.out}: cannot write there ({e.strerror})")
     for name, flags, key, rng, xlabel, title in PANELS:
         fig, ax = plt.subplots(figsize=(4.5, 3.6))
         for alpha in ("0.9", "0.8", "0.7"):

@@ -50,7 +50,7 @@ int scene_check(const std::string& file, const std::vector<std::string>& sets) {
   std::cout << "# species               " << m.species() << "\n";
   std::cout << "# N                     " << b.N << "\n";
   for (int i = 0; i < m.species(); ++i) std::cout << "# N_" << i + 1 << "                   " << b.N_i[i] << "\n";
-  std::cout << "# L                     " << fmt(b.L) << "  (length unit: sigma2 = 1 in the binary shorthand)\n";
+  std::cout << "# L                     " << fmt(b.L) << "  (length unit: that of mixture.diameters; sigma2 = 1 in the binary shorthand)\n";
   std::cout << "# L/sigma12             " << fmt(b.L_over_sigma_ref) << (by_vortex ? "  (from box.L_over_L_vortex)" : "")
             << "\n";
   std::cout << "# n sigma12^3           " << fmt(m.n_sigma_ref3()) << "\n";
