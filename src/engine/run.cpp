@@ -309,7 +309,22 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
     // An interrupt leaves the engine in a sound state (it stops between events or steps): where
     // it stopped inside an advance, past the last record, its state there is recorded too (a
     // sample, and the last snapshot for the output file), so the output ends where the run did.
-    // After any other stop the state is what went wrong, and the records end before it.
+    // After any other stop the state is what went wrong, and the records end before it: a stall
+    // (the clock standing still while collisions are counted: inelastic collapse, sticking
+    // pairs) leaves samples at ever more cpp and no time, which the cooling fit read as a rate of
+    // ~1e-16 per cpp (alpha = 0.1 without the TC model: frozen from 5 to 25 cpp). Trailing samples
+    // whose clock advanced less than 1e-6 of the run's mean time per cpp are dropped.
+    if (!core::interrupted() && r.series.size() >= 3) {
+      const auto& first = r.series.front();
+      auto frozen = [&](const Observables& a, const Observables& b) {
+        const double mean = (b.time - first.time) / std::max(b.cpp - first.cpp, 1e-300);
+        return b.cpp > a.cpp && b.time - a.time < 1e-6 * mean * (b.cpp - a.cpp);
+      };
+      while (r.series.size() >= 3 && frozen(r.series[r.series.size() - 2], r.series.back())) r.series.pop_back();
+      const double last = r.series.back().cpp;
+      while (!r.modes.records.empty() && r.modes.records.back().cpp > last) r.modes.records.pop_back();
+      while (r.snapshots.size() > 1 && r.snapshots.back().cpp > last) r.snapshots.pop_back();
+    }
     // The sample and the snapshot are checked apart: an interrupt seen right after a sample (the
     // loop's check) leaves the sample in place but the last snapshot behind it (before 2026-12-22
     // the file of such a run held only the snapshot at 0 cpp, which `granmix spectrum` analysed).

@@ -583,6 +583,42 @@ TEST(CliRun, RecordsAreNewStatesAtTheirCpp) {
   }
 }
 
+// A run that stalls (inelastic collapse without the TC model) counted collisions at a clock that
+// stood still until the stall guard fired: its last samples (5 to 25 cpp at alpha = 0.1, N = 500)
+// had ever more cpp and one time, and the cooling fit over them read 1.7e-16 per cpp (theory
+// 0.33), printed as a figure. The records now end where the clock last moved.
+TEST(CliRun, StalledRunRecordsEndWhereTheClockStopped) {
+  const std::string scene = write_scene("collapse", R"(
+[mixture]
+masses = [1.0]
+diameters = [1.0]
+fractions = [1.0]
+alpha = 0.1
+phi = 0.1
+[box]
+N = 500
+[engine]
+tc = 0
+[run]
+cpp = 500
+skip_cpp = 2
+)");
+  const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_collapse.h5";
+  std::remove(h5.c_str());
+  const auto r = run("run " + scene + " --json --out " + h5);
+  EXPECT_EQ(r.status, 3) << r.out;
+  EXPECT_NE(r.out.find("inelastic collapse"), std::string::npos) << r.out;
+  const auto t = granmix::io::h5_read_doubles(h5, "/observables/cpp/time");
+  ASSERT_GE(t.size(), 3u);
+  for (std::size_t k = 1; k < t.size(); ++k) EXPECT_GT(t[k], t[k - 1]) << "sample " << k;
+  // whatever figure is printed is the dynamics before the stall, not a rate of ~0
+  const double c = number_of(r.out, "cooling_rate_per_cpp");
+  if (!std::isnan(c)) {
+    EXPECT_GT(c, 0.05) << r.out;
+  }
+  std::remove(h5.c_str());
+}
+
 TEST(CliRun, VortexOffRemovesTheDetector) {
   const auto r = run("run " + write_scene("run3", kRunScene) + " --json --set analysis.vortex=false");
   ASSERT_EQ(r.status, 0) << r.out;
