@@ -346,36 +346,40 @@ std::string h5_read_string(const std::string& path, const std::string& dataset) 
   return out;
 }
 
+namespace {
+/// One attribute of a group of a file opened for reading, with its type and space (the handles
+/// close in reverse order); throws core::InputError naming what is missing.
+struct OpenAttribute {
+  Handle f, g, a, type, space;
+  OpenAttribute(const std::string& path, const std::string& group, const std::string& name)
+      : f(open_for_reading(path), H5Fclose),
+        g(f.ok() ? H5Oopen(f, group.c_str(), H5P_DEFAULT) : -1, H5Oclose),
+        a(g.ok() && H5Aexists(g, name.c_str()) > 0 ? H5Aopen(g, name.c_str(), H5P_DEFAULT) : -1, H5Aclose),
+        type(a.ok() ? H5Aget_type(a) : -1, H5Tclose),
+        space(a.ok() ? H5Aget_space(a) : -1, H5Sclose) {
+    if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
+    if (!g.ok()) throw core::InputError(path + " has no group " + group);
+    if (!a.ok() || !type.ok() || !space.ok()) throw core::InputError(path + ": " + group + " has no attribute " + name);
+  }
+};
+}  // namespace
+
 double h5_read_attribute(const std::string& path, const std::string& group, const std::string& name) {
-  Handle f(open_for_reading(path), H5Fclose);
-  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
-  Handle g(H5Oopen(f, group.c_str(), H5P_DEFAULT), H5Oclose);
-  if (!g.ok()) throw core::InputError(path + " has no group " + group);
-  if (H5Aexists(g, name.c_str()) <= 0) throw core::InputError(path + ": " + group + " has no attribute " + name);
-  Handle a(H5Aopen(g, name.c_str(), H5P_DEFAULT), H5Aclose);
-  Handle type(H5Aget_type(a), H5Tclose);
-  Handle space(H5Aget_space(a), H5Sclose);
+  const OpenAttribute at(path, group, name);
   double v = 0;
-  if (!a.ok() || H5Tget_class(type) != H5T_FLOAT || H5Sget_simple_extent_npoints(space) != 1 ||
-      H5Aread(a, H5T_NATIVE_DOUBLE, &v) < 0)
+  if (H5Tget_class(at.type) != H5T_FLOAT || H5Sget_simple_extent_npoints(at.space) != 1 ||
+      H5Aread(at.a, H5T_NATIVE_DOUBLE, &v) < 0)
     throw core::InputError(path + ": attribute " + name + " of " + group + " is not one number");
   return v;
 }
 
 std::string h5_read_string_attribute(const std::string& path, const std::string& group, const std::string& name) {
-  Handle f(open_for_reading(path), H5Fclose);
-  if (!f.ok()) throw core::InputError(path + " is not a readable HDF5 file");
-  Handle g(H5Oopen(f, group.c_str(), H5P_DEFAULT), H5Oclose);
-  if (!g.ok()) throw core::InputError(path + " has no group " + group);
-  if (H5Aexists(g, name.c_str()) <= 0) throw core::InputError(path + ": " + group + " has no attribute " + name);
-  Handle a(H5Aopen(g, name.c_str(), H5P_DEFAULT), H5Aclose);
-  Handle type(a.ok() ? H5Aget_type(a) : -1, H5Tclose);
-  Handle space(a.ok() ? H5Aget_space(a) : -1, H5Sclose);
-  if (!type.ok() || !space.ok() || H5Tget_class(type) != H5T_STRING || H5Tis_variable_str(type) > 0 ||
-      H5Sget_simple_extent_npoints(space) != 1)
+  const OpenAttribute at(path, group, name);
+  if (H5Tget_class(at.type) != H5T_STRING || H5Tis_variable_str(at.type) > 0 || H5Sget_simple_extent_npoints(at.space) != 1)
     throw core::InputError(path + ": attribute " + name + " of " + group + " is not one fixed-length string");
-  std::string out(H5Tget_size(type), '\0');
-  if (H5Aread(a, type, out.data()) < 0) throw core::InputError(path + ": attribute " + name + " of " + group + " cannot be read");
+  std::string out(H5Tget_size(at.type), '\0');
+  if (H5Aread(at.a, at.type, out.data()) < 0)
+    throw core::InputError(path + ": attribute " + name + " of " + group + " cannot be read");
   out.resize(out.find('\0') == std::string::npos ? out.size() : out.find('\0'));
   return out;
 }

@@ -436,10 +436,18 @@ TEST(EventEngine, StallStopsWithRunError) {
 // within 5 % (in the HCS d tau / dC is constant, tau's clock being the Enskog rate at the current
 // temperature; measured 0.2866 and 0.2919, the first with the 20-cpp transient), fewer than 5
 // events per collision (measured 3.34) and the momentum conserved.
-TEST(EventEngine, UnscaledRunKeepsItsClocksWhileTheTemperatureFalls) {
+namespace {
+/// The unscaled runs below: binary x1 = 0.5, m1/m2 = 4, phi = 0.1, alpha = 0.5, N = 100, seed 1.
+Scene unscaled_scene() {
   Scene sc;
   sc.mixture = Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.5, 0.5, 0.5);
   sc.run.rescale = false;
+  return sc;
+}
+}  // namespace
+
+TEST(EventEngine, UnscaledRunKeepsItsClocksWhileTheTemperatureFalls) {
+  const Scene sc = unscaled_scene();
   const BoxCount box = granmix::core::box_for_count(sc.mixture, 100);
   EventEngine e(sc, box, 1);
   e.advance_to_cpp(100);
@@ -459,11 +467,8 @@ TEST(EventEngine, UnscaledRunKeepsItsClocksWhileTheTemperatureFalls) {
 // with the reason at 1e-250 of its start (alpha = 0.5 reached ~1e-300 at ~3300 cpp and ended in
 // "internal error: enskog: T_i[0] = inf", status 1).
 TEST(EventEngine, UnscaledRunStopsBeforeTheTemperatureUnderflows) {
-  Scene sc;
-  sc.mixture = Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.5, 0.5, 0.5);
-  sc.run.rescale = false;
-  const BoxCount box = granmix::core::box_for_count(sc.mixture, 100);
-  EventEngine e(sc, box, 1);
+  const Scene sc = unscaled_scene();
+  EventEngine e(sc, granmix::core::box_for_count(sc.mixture, 100), 1);
   std::string msg;
   try {
     e.advance_to_cpp(5000);
