@@ -94,8 +94,10 @@ void Mixture::validate() const {
       fail("mixture.fractions" + idx, fraction[i], "(0, 1) when there are other species (theirs are below 1e-16 of it)");
     sum += fraction[i];
   }
-  if (std::abs(sum - 1.0) > 1e-9)
-    throw InputError("mixture.fractions sum to " + fmt(sum) + "; they must sum to 1 (within 1e-9)");
+  // the theory module's tolerance (enskog.cpp, kSumTolerance): 1e-9 here let sums it refuses
+  // through, to be refused later as "enskog: fraction (sum)" without the key's name
+  if (std::abs(sum - 1.0) > 1e-10)
+    throw InputError("mixture.fractions sum to " + fmt(sum) + "; they must sum to 1 (within 1e-10)");
   for (std::size_t i = 0; i < s; ++i)
     for (std::size_t j = 0; j < s; ++j) {
       const double a = alpha[i * s + j];

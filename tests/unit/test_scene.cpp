@@ -207,6 +207,20 @@ phi = 0.1
 N = 100
 )");
   EXPECT_TRUE(mentions(m, "mixture.fractions sum to 0.9"));
+  // the theory module's tolerance, 1e-10: a sum off by 1e-10..1e-9 passed the scene and was then
+  // refused by the theory as "enskog: fraction (sum)", without the key's name
+  const std::string three = R"(
+[mixture]
+masses = [1.0, 2.0, 3.0]
+diameters = [1.0, 1.0, 1.0]
+fractions = [0.1, 0.3, 0.6000000001]
+alpha = 0.9
+phi = 0.1
+[box]
+N = 100
+)";
+  EXPECT_TRUE(mentions(error_of(three), "must sum to 1 (within 1e-10)"));
+  EXPECT_EQ(error_of(three, {"mixture.fractions=[0.1, 0.3, 0.60000000001]"}), "no error");
 }
 
 TEST(SceneErrors, NonPositiveMassesAndDiameters) {
