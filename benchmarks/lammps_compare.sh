@@ -8,6 +8,13 @@
 # Usage: benchmarks/lammps_compare.sh [N=32768] [R=1] [STEPS=2000] [THREADS=1]
 set -euo pipefail
 N="${1:-32768}"; R="${2:-1}"; STEPS="${3:-2000}"; THREADS="${4:-1}"
+# each argument checked before anything runs ("abc" gave a Python traceback, STEPS = 0 a
+# ZeroDivisionError after both programs had run, N = 0 "Aborted")
+usage="usage: benchmarks/lammps_compare.sh [N=32768] [R=1] [STEPS=2000] [THREADS=1]"
+[[ "$N" =~ ^[0-9]+$ ]] && [ "$N" -ge 2 ] && [ "$N" -le 2147483647 ] || { echo "N = '$N' must be an integer in [2, 2147483647]; $usage" >&2; exit 2; }
+[[ "$R" =~ ^([0-9]+\.?[0-9]*|\.[0-9]+)([eE][-+]?[0-9]+)?$ ]] && python3 -c "import sys; r=float(sys.argv[1]); sys.exit(0 if 0 < r <= 1e100 else 1)" "$R" || { echo "R = '$R' must be a number in (0, 1e100]; $usage" >&2; exit 2; }
+[[ "$STEPS" =~ ^[0-9]+$ ]] && [ "$STEPS" -ge 1 ] || { echo "STEPS = '$STEPS' must be an integer >= 1; $usage" >&2; exit 2; }
+[[ "$THREADS" =~ ^[0-9]+$ ]] && [ "$THREADS" -ge 1 ] && [ "$THREADS" -le 512 ] || { echo "THREADS = '$THREADS' must be an integer in [1, 512]; $usage" >&2; exit 2; }
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="${GRANMIX_BUILD:-$ROOT/build}/bin"
 BENCH="$BIN/bench_soft"

@@ -15,9 +15,11 @@
 set -euo pipefail
 
 if [[ $# -lt 3 ]]; then
-  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
   exit 2
 fi
+# ("abc" ended in "unbound variable", 0 in a StatisticsError traceback)
+[[ "$1" =~ ^[0-9]+$ ]] && [[ "$1" -ge 1 ]] || { echo "bench_alternate: ROUNDS = '$1' must be an integer >= 1" >&2; exit 2; }
 rounds=$1
 args=$2
 shift 2
