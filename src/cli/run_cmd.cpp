@@ -665,8 +665,8 @@ int spectrum_cmd(const std::string& file, bool json, int grid) {
     return 0;
   }
   std::cout << "granmix spectrum: " << file << ", N = " << N << ", last snapshot at " << fmt(snap.cpp) << " cpp\n";
-  std::cout << "shell spectra (exact sums; an uncorrelated gas gives 1):\n";
-  std::cout << "  " << std::left << std::setw(8) << "|n|^2" << std::setw(14) << "k sigma" << std::setw(14) << "E_perp"
+  std::cout << "shell spectra (exact sums; an uncorrelated gas gives 1; k = 2 pi |n| / L in 1 / the scene's length unit):\n";
+  std::cout << "  " << std::left << std::setw(8) << "|n|^2" << std::setw(14) << "k" << std::setw(14) << "E_perp"
             << std::setw(14) << "E_par" << "E_density\n";
   for (std::size_t k = 0; k < ex.n2.size(); ++k)
     std::cout << "  " << std::left << std::setw(8) << ex.n2[k] << std::setw(14) << fmt(ex.k[k]) << std::setw(14)

@@ -134,8 +134,8 @@ BoxCount split(const Mixture& m, double L, std::int64_t N) {
   for (int i = 0; i < s; ++i)
     if (b.N_i[i] == 0)
       throw InputError("species " + std::to_string(i + 1) + " (fraction " + fmt(m.fraction[i]) + ", mixture.x1 or mixture.fractions) gets no particle of the box's N = " +
-                       std::to_string(N) + " (largest-remainder rounding): raise box.N (or the box) to at least " +
-                       fmt(std::ceil(1.0 / m.fraction[i])) + " particles, or the fraction");
+                       std::to_string(N) + " (largest-remainder rounding): raise box.N (or the box; from " +
+                       fmt(std::ceil(1.0 / m.fraction[i])) + " particles every box gives it one), or the fraction");
   double vol = 0.0;
   for (int i = 0; i < s; ++i) vol += static_cast<double>(b.N_i[i]) * kPi / 6.0 * std::pow(m.diameter[i], 3);
   b.phi_realised = vol / (L * L * L);

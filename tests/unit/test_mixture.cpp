@@ -79,7 +79,7 @@ TEST(Mixture, BoxWithoutASpeciesIsRefused) {
     ADD_FAILURE() << "a box without species 1 accepted";
   } catch (const granmix::core::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("species 1 (fraction 0.0001"), std::string::npos) << e.what();
-    EXPECT_NE(std::string(e.what()).find("at least 10000 particles"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("from 10000 particles every box gives it one"), std::string::npos) << e.what();
   }
   EXPECT_THROW(granmix::core::box_for_side(m, 5.0), granmix::core::InputError);
   EXPECT_EQ(granmix::core::box_for_count(m, 10000).N_i[0], 1);
