@@ -298,6 +298,24 @@ void write_replicate_table(io::H5Writer& w, const engine::ReplicateResult& res) 
             {{"seed", seed}});
 }
 
+/// The file of `run` and `modes`: the resolved scene, the theory, the figures as granmix/summary
+/// (its "error" always present: "" when the run did not stop early), and, with `res`, every
+/// replicate's series, the replicates table and the first replicate's snapshots.
+void write_run_file(io::H5Writer& w, const core::Scene& sc, const theory::Prediction& th, const Figures& fig,
+                    const std::string& error, const engine::ReplicateResult* res) {
+  w.scene(io::scene_to_toml(sc));
+  write_theory(w, th);
+  fig.to_attributes(w, "granmix/summary");
+  if (error.empty()) w.string_attributes("granmix/summary", {{"error", ""}});
+  if (!res) return;
+  const int s = sc.mixture.species();
+  write_series(w, "", res->runs.front(), s);
+  for (std::size_t k = 1; k < res->runs.size(); ++k)
+    write_series(w, "replicate_" + std::to_string(k) + "/", res->runs[k], s);
+  write_replicate_table(w, *res);
+  w.snapshots(res->runs.front().snapshots);
+}
+
 /// The message of the first replicate (in seed order) that stopped early, "" when none did.
 std::string first_stop(const engine::ReplicateResult& res) {
   for (const auto& r : res.runs)
@@ -337,11 +355,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     fig.number("theory_L_vortex_over_sigma12", th.L_vortex_over_sigma12);
     if (!sc.output.file.empty()) fig.text("output", sc.output.file);
     fig.text("error", e.what());
-    if (h5) {
-      h5->scene(io::scene_to_toml(sc));
-      write_theory(*h5, th);
-      fig.to_attributes(*h5, "granmix/summary");
-    }
+    if (h5) write_run_file(*h5, sc, th, fig, e.what(), nullptr);
     if (a.json) {
       io::JsonObject j;
       fig.to_json(j);
@@ -421,18 +435,10 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   if (!error.empty()) fig.text("error", error);
 
   if (h5) {
-    h5->scene(io::scene_to_toml(sc));
-    write_theory(*h5, th);
-    fig.to_attributes(*h5, "granmix/summary");
+    write_run_file(*h5, sc, th, fig, error, &res);
     if (!sc.analysis.vortex)  // the ensemble's counts, whatever the scene
       h5->attributes("granmix/summary", {{"unstable_replicates", static_cast<double>(S.unstable)},
                                          {"judged_replicates", static_cast<double>(S.judged)}});
-    // "error" is always present: "" when the run did not stop early
-    if (error.empty()) h5->string_attributes("granmix/summary", {{"error", ""}});
-    write_series(*h5, "", r0, s);
-    for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
-    write_replicate_table(*h5, res);
-    h5->snapshots(r0.snapshots);
   }
 
   if (a.json) {
@@ -785,15 +791,7 @@ int modes_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     // the layout of `granmix run` (the replicates fitted: those that finished), the fit's figures
     // in granmix/summary, and granmix/relaxation: one row per shell, and each shell's normalised
     // transverse autocorrelation against the lag (the curve its rate was fitted to)
-    h5->scene(io::scene_to_toml(sc));
-    write_theory(*h5, th);
-    fig.to_attributes(*h5, "granmix/summary");
-    if (stop.empty()) h5->string_attributes("granmix/summary", {{"error", ""}});
-    const int s = sc.mixture.species();
-    write_series(*h5, "", res.runs.front(), s);
-    for (std::size_t k = 1; k < res.runs.size(); ++k) write_series(*h5, "replicate_" + std::to_string(k) + "/", res.runs[k], s);
-    write_replicate_table(*h5, res);
-    h5->snapshots(res.runs.front().snapshots);
+    write_run_file(*h5, sc, th, fig, stop, &res);
     std::vector<double> kr, kl, used, lags, first, last, theory_rate;
     for (const auto& sr : fit.shells) {
       kr.push_back(sr.k_reduced);

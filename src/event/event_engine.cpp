@@ -1235,6 +1235,13 @@ class EventEngine::Impl {
                            num(std::log(KE_ / KE_target_)) + "), near the end of double precision; " +
                            "run.rescale = true (the default) has no such limit");
     update_temperature();
+    predict_all_afresh();
+  }
+
+  /// After the whole state changed at once (a rescale, a clock rebase, a fresh kinetic energy):
+  /// the next rebase and far_time_ (before the predictions: far_time_ at the current temperature),
+  /// every particle's collision predicted afresh, and the queue rebuilt.
+  void predict_all_afresh() {
     set_rebase_time();
     for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
     requeue_all();
@@ -1257,9 +1264,7 @@ class EventEngine::Impl {
   /// every collision predicted afresh (kRebaseFlight; N predictions, as at a rescale).
   __attribute__((noinline, cold)) void rebase_clock() {
     synchronise();
-    for (std::int32_t i = 0; i < N_; ++i) predict_collision(i);
-    requeue_all();
-    set_rebase_time();
+    predict_all_afresh();  // (the temperature, and so far_time_, is as before)
   }
 
   void update_temperature() {
@@ -1411,12 +1416,9 @@ class EventEngine::Impl {
     // mapping made the two modes part after a few thousand collisions. Fresh predictions keep
     // the fast path and the reference bitwise together; cost: N predictions per rescale.
     update_temperature();
-    set_rebase_time();  // before the predictions: far_time_ at the rescaled temperature
-    for (std::int32_t i = 0; i < N_; ++i) {
+    for (std::int32_t i = 0; i < N_; ++i)
       if (std::isfinite(last_coll_[i])) last_coll_[i] = now_ - (now_ - last_coll_[i]) / f;
-      predict_collision(i);
-    }
-    requeue_all();
+    predict_all_afresh();
   }
 
   void check_stall() {

@@ -18,6 +18,14 @@
 namespace {
 using granmix::engine::SoftEngine;
 
+/// A scene of the soft engine with this mixture (every other setting its default).
+granmix::core::Scene soft_scene(const granmix::core::Mixture& m) {
+  granmix::core::Scene sc;
+  sc.mixture = m;
+  sc.engine.kind = "soft";
+  return sc;
+}
+
 struct Outcome {
   double restitution, max_overlap_over_sigma12, expected_overlap_over_sigma12;
 };
@@ -25,9 +33,7 @@ struct Outcome {
 // Two particles of species a and b approach head-on (or at impact parameter `b_frac` sigma_ab)
 // in a large box; `phase` in [0, 1) shifts the first contact within a time step.
 Outcome collide(int a, int b, double b_frac, double phase, int steps_per_contact, double overlap = 0.01) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 10.0, 3.0, 0.001, 0.7, 0.9, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 10.0, 3.0, 0.001, 0.7, 0.9, 0.8));
   sc.engine.steps_per_contact = steps_per_contact;
   sc.engine.overlap = overlap;
   sc.run.rescale = false;
@@ -127,9 +133,7 @@ TEST(SoftCollision, ObliqueRestitutionApproachesAlphaWithHardness) {
 }
 
 TEST(SoftCollision, ElasticEnergyConserved) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 1.0, 1.0, 1.0);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 1.0, 1.0, 1.0));
   sc.engine.overlap = 0.01;
   sc.engine.steps_per_contact = 50;
   sc.run.rescale = false;
@@ -161,9 +165,7 @@ TEST(SoftCollision, ElasticEnergyConserved) {
 // within 35 cpp). The limit now grows as 7.5e-3 T sqrt(contacts) (soft_impl.hpp, check()).
 TEST(SoftCollision, SmallElasticBoxIsNotStoppedByTheEnergyWalk) {
   for (std::uint64_t seed = 1; seed <= 6; ++seed) {
-    granmix::core::Scene sc;
-    sc.mixture = granmix::core::Mixture::monodisperse(0.1, 1.0);
-    sc.engine.kind = "soft";
+    granmix::core::Scene sc = soft_scene(granmix::core::Mixture::monodisperse(0.1, 1.0));
     sc.run.rescale = false;
     const auto box = granmix::core::box_for_side(sc.mixture, 2.601);
     ASSERT_EQ(box.N, 3);
@@ -183,9 +185,7 @@ TEST(SoftCollision, SmallElasticBoxIsNotStoppedByTheEnergyWalk) {
 // within 1e-3. So the median over the samples at 50-100 cpp: within 0.01 of 0 (the old loss
 // there: ~-0.13).
 TEST(SoftCollision, RescaledElasticGasDoesNotCool) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 1.0, 1.0, 1.0);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 1.0, 1.0, 1.0));
   sc.run.rescale = true;
   const auto box = granmix::core::box_for_count(sc.mixture, 10);
   SoftEngine<TestExecSpace> e(sc, box, 1);
@@ -210,9 +210,7 @@ TEST(SoftCollision, RescaledElasticGasDoesNotCool) {
 // of a contact's kinetic-energy change (~1e-3 of T per step); a particle with a force that missed
 // its kick would break momentum conservation. Round-off: sums of ~600 terms, 1e-12 relative.
 TEST(SoftCollision, IncrementalKineticSumsEqualSnapshot) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 2.0, 0.3, 0.7, 0.8, 0.9);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 2.0, 0.3, 0.7, 0.8, 0.9));
   sc.engine.overlap = 0.05;
   sc.engine.steps_per_contact = 20;
   const auto box = granmix::core::box_for_count(sc.mixture, 600);
@@ -268,9 +266,7 @@ static std::string stop_message(SoftEngine<TestExecSpace>& e) {
 // ~2x the target that collisions faster than the rms speed reach (2.19x in `granmix run
 // scenes/default.toml --engine soft --set mixture.size_ratio=10 --set box.N=2000 --set run.cpp=5`).
 TEST(SoftCollision, LargeSizeRatioIsCheckedInTheOverlapsUnit) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.1, 4.0, 10.0, 0.2, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.1, 4.0, 10.0, 0.2, 0.8, 0.8, 0.8));
   const auto box = granmix::core::box_for_count(sc.mixture, 2000);
   SoftEngine<TestExecSpace> e(sc, box, 1);
   EXPECT_NO_THROW(e.advance_to_cpp(5.0));
@@ -283,9 +279,7 @@ TEST(SoftCollision, LargeSizeRatioIsCheckedInTheOverlapsUnit) {
 // after 1000 steps without one (~3e-5 expected), the run stops with the steps a collision takes
 // and the keys to change, not with "does not collide".
 TEST(SoftCollision, TooStiffRunStopsWithTheStepsACollisionTakes) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
   sc.engine.overlap = 1e-8;
   const auto box = granmix::core::box_for_count(sc.mixture, 250);
   SoftEngine<TestExecSpace> e(sc, box, 3);
@@ -316,9 +310,7 @@ TEST(SoftCollision, HopelessSettingsAreRefusedAtStartUp) {
       {0.005, 1e-9, "engine.skin = 1e-09"},
   };
   for (const auto& c : cases) {
-    granmix::core::Scene sc;
-    sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-    sc.engine.kind = "soft";
+    granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
     sc.engine.overlap = c.overlap;
     sc.engine.skin = c.skin;
     const auto box = granmix::core::box_for_count(sc.mixture, 250);
@@ -332,9 +324,7 @@ TEST(SoftCollision, HopelessSettingsAreRefusedAtStartUp) {
   }
   // the defaults are not refused, nor the stiffest step the scene allows
   for (const auto& [overlap, spc] : {std::pair<double, int>{0.005, 50}, {0.1, 10}}) {
-    granmix::core::Scene sc;
-    sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-    sc.engine.kind = "soft";
+    granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
     sc.engine.overlap = overlap;
     sc.engine.steps_per_contact = spc;
     EXPECT_NO_THROW(SoftEngine<TestExecSpace>(sc, granmix::core::box_for_count(sc.mixture, 250), 3));
@@ -345,9 +335,7 @@ TEST(SoftCollision, HopelessSettingsAreRefusedAtStartUp) {
 // dilute gas of this density and temperature would have ~10^2 contacts in 2000 steps (a
 // collision every ~10 steps in a box of 250), so the run stops as a gas that does not collide.
 TEST(SoftCollision, NonCollidingGasStops) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
   sc.run.rescale = false;  // no peculiar motion to rescale
   const auto box = granmix::core::box_for_count(sc.mixture, 250);
   granmix::core::Snapshot s = granmix::core::make_initial_state(sc.mixture, box, 3);
@@ -366,9 +354,7 @@ TEST(SoftCollision, NonCollidingGasStops) {
 // which it sees the flag, with the signal named, not at the end of the advance nor at its next
 // numerics check (every 200 steps: ~10 s at N = 1e7 on a CPU).
 TEST(SoftCollision, InterruptStopsTheAdvance) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
   const auto box = granmix::core::box_for_count(sc.mixture, 250);
   SoftEngine<TestExecSpace> e(sc, box, 3);
   granmix::core::request_interrupt(SIGTERM);
@@ -383,9 +369,7 @@ TEST(SoftCollision, InterruptStopsTheAdvance) {
 // engine.overlap = 10 x 0.005 here) is bad input, refused at construction with the pair named;
 // a small overlap (a state taken from a soft run) is a contact like any other.
 TEST(SoftCollision, OverlappingInitialStateIsRefused) {
-  granmix::core::Scene sc;
-  sc.mixture = granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8);
-  sc.engine.kind = "soft";
+  granmix::core::Scene sc = soft_scene(granmix::core::Mixture::binary(0.5, 4.0, 1.0, 0.1, 0.8, 0.8, 0.8));
   const auto box = granmix::core::box_for_count(sc.mixture, 250);
   granmix::core::Snapshot s = granmix::core::make_initial_state(sc.mixture, box, 3);
   auto place_next_to_0 = [&](double overlap) {

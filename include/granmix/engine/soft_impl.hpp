@@ -127,7 +127,6 @@ class SoftEngine final : public SoftEngineBase {
 
   /// Steps without any contact after which a run stops (default 10^7; tests).
   void set_stall_steps(std::uint64_t n) { stall_steps_ = n; }
-  void set_energy_tolerance(double t) { energy_tolerance_ = t; }
 
   /// Advance a fixed number of steps (tests, benchmarks).
   void step_n(std::uint64_t n) {
