@@ -9,6 +9,7 @@
 #include <string>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "phase.hpp"
 
 namespace granmix::analysis {
@@ -159,11 +160,7 @@ ParticlesView ParticlesView::of(const core::Snapshot& s) {
 }
 
 namespace {
-std::string g6(double v) {
-  std::ostringstream s;
-  s << std::setprecision(6) << v;
-  return s.str();
-}
+std::string g6(double v) { return core::format_number(v); }
 }  // namespace
 
 void ParticlesView::validate() const {

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/io/json.hpp"
 
 namespace granmix::cli {
@@ -62,14 +63,7 @@ std::string theory_table(const core::Mixture& m, const theory::Prediction& p) {
   auto row = [&](const std::string& name, const std::string& value, const std::string& unit) {
     o << "  " << std::left << std::setw(28) << name << std::setw(18) << value << unit << "\n";
   };
-  auto f = [](double v) {
-    std::ostringstream t;
-    if (std::isinf(v))
-      t << "inf";
-    else
-      t << std::setprecision(7) << v;
-    return t.str();
-  };
+  auto f = [](double v) { return core::format_number(v, 7); };  // inf prints as "inf"
   o << "Enskog theory (GHD 2007, first Sonine, c_i = 0), d = 3\n";
   o << "mixture: " << s << " species, phi = " << m.phi << "\n";
   for (int i = 0; i < s; ++i)

@@ -19,6 +19,7 @@
 #include "run_cmd.hpp"
 #include "granmix/analysis/spectra.hpp"
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/interrupt.hpp"
 #include "granmix/engine/run.hpp"
 #include "granmix/io/json.hpp"
@@ -34,11 +35,7 @@ namespace io = granmix::io;
 namespace theory = granmix::theory;
 namespace cli = granmix::cli;
 
-std::string fmt(double v, int prec = 8) {
-  std::ostringstream s;
-  s << std::setprecision(prec) << v;
-  return s.str();
-}
+std::string fmt(double v, int digits = 8) { return core::format_number(v, digits); }
 
 // ------------------------------------------------------------------------- scene check
 int scene_check(const std::string& file, const std::vector<std::string>& sets) {

@@ -17,6 +17,7 @@
 #include "granmix/analysis/modes.hpp"
 #include "granmix/analysis/spectra.hpp"
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/interrupt.hpp"
 #include "granmix/engine/event.hpp"
 #include "granmix/engine/run.hpp"
@@ -31,21 +32,16 @@ namespace granmix::cli {
 namespace {
 using core::InputError;
 
-std::string fmt(double v, int prec = 6) {
-  std::ostringstream s;
+/// A table entry: "-" for a missing (NaN) figure, "inf" for an infinite one.
+std::string fmt(double v, int digits = 6) {
   if (!std::isfinite(v)) return std::isnan(v) ? "-" : "inf";
-  s << std::setprecision(prec) << v;
-  return s.str();
+  return core::format_number(v, digits);
 }
 
 /// A value as an error message names it: every digit, and nan, inf or -inf as such (fmt() writes
 /// "-" for a missing table entry, which read as "mass[24] = - differs from the mass -").
 std::string val(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  std::ostringstream s;
-  s << std::setprecision(17) << v;
-  return s.str();
+  return core::format_number(v, 17);  // nan, inf and -inf print as such
 }
 
 /// Kokkos is started only for the soft engine, with the --kokkos-* flags of the command line.

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/interrupt.hpp"
 #include "granmix/core/rng.hpp"
 
@@ -20,12 +21,6 @@ namespace granmix::core {
 
 namespace {
 
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
 
 /// A cell grid for overlap queries. A query for a sphere of diameter d visits the cells within
 /// its reach (d + dmax) / 2 (every sphere it can overlap), r = ceil(reach / w) cells each way.
@@ -197,7 +192,7 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
   const double L = box.L;
   const double smax = *std::max_element(m.diameter.begin(), m.diameter.end());
   if (!(L > 2.0 * smax))
-    throw InputError("initial state: box side " + num(L) + " must exceed twice the largest diameter " + num(smax) +
+    throw InputError("initial state: box side " + format_number(L) + " must exceed twice the largest diameter " + format_number(smax) +
                      "; raise the box (box.N, box.L_over_sigma12 or box.L_over_L_vortex)");
   const std::size_t N = static_cast<std::size_t>(box.N);
   out.L = L;
@@ -233,7 +228,7 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
     Grid g(L, m.diameter, box.N_i, N);
     std::fill(p.d.begin(), p.d.end(), 0.0);
     if (!insert_all(g, p, order, lambda, L, rng, 100000))
-      throw RunError("initial state: insertion at reduced diameters failed (phi = " + num(box.phi_realised) + ")");
+      throw RunError("initial state: insertion at reduced diameters failed (phi = " + format_number(box.phi_realised) + ")");
     std::vector<double> step(N);
     for (std::size_t i = 0; i < N; ++i) step[i] = 0.1 * p.sigma[i];
     // One hard-sphere Monte-Carlo move of a random sphere, its step adapted. x 0.99 per rejection:
@@ -285,7 +280,7 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
       if (all_full) break;
     }
     if (sweep >= max_sweeps)
-      throw RunError("initial state: Monte-Carlo inflation did not reach phi = " + num(box.phi_realised) + " in " +
+      throw RunError("initial state: Monte-Carlo inflation did not reach phi = " + format_number(box.phi_realised) + " in " +
                      std::to_string(max_sweeps) + " sweeps");
     // Then as many sweeps again at the full sizes: the spheres that grew until they touched
     // leave an excess of near contacts. Measured as the elastic collision rate over the first
@@ -307,7 +302,7 @@ void random_positions(const Mixture& m, const BoxCount& box, std::uint64_t seed,
 }
 
 void maxwellian_velocities(std::uint64_t seed, double T, Snapshot& out) {
-  if (!(T > 0.0)) throw InputError("initial state: temperature must be > 0, got " + num(T));
+  if (!(T > 0.0)) throw InputError("initial state: temperature must be > 0, got " + format_number(T));
   const std::size_t N = out.species.size();
   const int s = static_cast<int>(out.mass.size());
   Rng rng(seed);

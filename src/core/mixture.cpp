@@ -7,18 +7,14 @@
 #include <string>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 
 namespace granmix::core {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return format_number(v, 10); }
 
 [[noreturn]] void fail(const std::string& field, double value, const std::string& range) {
   throw InputError(field + " = " + fmt(value) + " is outside the allowed range " + range);

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/interrupt.hpp"
 #include "granmix/engine/event.hpp"
 #include "granmix/engine/soft.hpp"
@@ -25,12 +26,6 @@ namespace granmix::engine {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
 
 MeanError mean_error(const std::vector<double>& v) {
   MeanError m;
@@ -54,12 +49,7 @@ constexpr double kEventBytesPerParticle = 160.0;
 /// Bytes per particle of one kept snapshot (core::Snapshot: six doubles and the species).
 constexpr double kSnapshotBytesPerParticle = 52.0;
 
-std::string gib(double bytes) {
-  std::ostringstream o;
-  o.precision(3);
-  o << bytes / (1024.0 * 1024.0 * 1024.0) << " GiB";
-  return o.str();
-}
+std::string gib(double bytes) { return core::format_number(bytes / (1024.0 * 1024.0 * 1024.0), 3) + " GiB"; }
 }  // namespace
 
 double available_memory_bytes() {
@@ -84,7 +74,7 @@ std::string least_interval(double cpp) {
     const double v = std::stod(o.str());
     if (records_over(cpp, v) <= kMaxRecordsPerRun && v <= need * 1.001) return o.str();
   }
-  return num(need);
+  return core::format_number(need);
 }
 }  // namespace
 
@@ -95,8 +85,8 @@ void check_records(const core::Scene& scene, bool keep_snapshots) {
     const double n = records_over(cpp, every);
     if (n <= kMaxRecordsPerRun) return;
     std::ostringstream m;
-    m << key << " = " << num(every) << " makes up to " << (n < 1e18 ? std::to_string(static_cast<long long>(n)) : num(n))
-      << " records over run.cpp = " << num(cpp) << ", more than the " << static_cast<long long>(kMaxRecordsPerRun)
+    m << key << " = " << core::format_number(every) << " makes up to " << (n < 1e18 ? std::to_string(static_cast<long long>(n)) : core::format_number(n))
+      << " records over run.cpp = " << core::format_number(cpp) << ", more than the " << static_cast<long long>(kMaxRecordsPerRun)
       << " allowed per run: raise " << key << " to at least " << least_interval(cpp)
       << " or shorten run.cpp";
     throw core::InputError(m.str());
@@ -262,8 +252,8 @@ RunResult run_one(const core::Scene& scene, const core::BoxCount& box, std::uint
                   const RunOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   if (!(scene.run.sample_every_cpp > 0.0))
-    throw core::InputError("run.sample_every_cpp = " + num(scene.run.sample_every_cpp) + " must be > 0");
-  if (!(scene.run.cpp >= 0.0)) throw core::InputError("run.cpp = " + num(scene.run.cpp) + " must be >= 0");
+    throw core::InputError("run.sample_every_cpp = " + core::format_number(scene.run.sample_every_cpp) + " must be > 0");
+  if (!(scene.run.cpp >= 0.0)) throw core::InputError("run.cpp = " + core::format_number(scene.run.cpp) + " must be >= 0");
   RunResult r;
   r.seed = seed;
   // The event engine equilibrates (run.equilibrate_cpp) in its constructor: a RunError there (an

@@ -12,6 +12,7 @@
 
 #include "granmix/core/cpu.hpp"
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/huge_pages.hpp"
 #include "granmix/core/initial_state.hpp"
 #include "granmix/core/interrupt.hpp"
@@ -233,12 +234,6 @@ inline double round_nearest(double x) {
   return (x + kMagic) - kMagic;
 }
 
-std::string num(double v) {
-  std::ostringstream o;
-  o.precision(6);
-  o << v;
-  return o.str();
-}
 }  // namespace
 
 class EventEngine::Impl {
@@ -251,7 +246,7 @@ class EventEngine::Impl {
     N_ = static_cast<std::int32_t>(init.size());
     if (N_ < 2) throw core::InputError("event engine: at least 2 particles are required");
     L_ = init.L;
-    if (!(L_ > 0.0)) throw core::InputError("event engine: box side must be > 0, got " + num(L_));
+    if (!(L_ > 0.0)) throw core::InputError("event engine: box side must be > 0, got " + core::format_number(L_));
     mass_ = mixture.mass;
     sig_.resize(static_cast<std::size_t>(s_ * s_));
     far2_.resize(static_cast<std::size_t>(s_ * s_));
@@ -265,14 +260,14 @@ class EventEngine::Impl {
       }
     }
     if (!(L_ > 2.0 * sigma_max))
-      throw core::InputError("event engine: box side L = " + num(L_) + " must exceed 2 sigma_max = " +
-                             num(2.0 * sigma_max));
+      throw core::InputError("event engine: box side L = " + core::format_number(L_) + " must exceed 2 sigma_max = " +
+                             core::format_number(2.0 * sigma_max));
     reference_ = es.reference;
     avx512_ = resolve_event_simd(es.simd) == "avx512";
     rescale_ = rs.rescale;
     tc_ = es.tc;
     if (!(tc_ >= 0.0) || !std::isfinite(tc_))
-      throw core::InputError("engine.tc = " + num(tc_) + " is outside the allowed range [0, inf)");
+      throw core::InputError("engine.tc = " + core::format_number(tc_) + " is outside the allowed range [0, inf)");
 
     // particles
     const std::size_t Nz = static_cast<std::size_t>(N_);
@@ -302,7 +297,7 @@ class EventEngine::Impl {
     for (int a = 0; a < s_; ++a) vol += static_cast<double>(count[a]) * kPi / 6.0 * std::pow(mixture.diameter[a], 3);
     const double phi = vol / (L_ * L_ * L_);
     if (!(phi < core::kPhiRandomClosePacking))
-      throw core::InputError("event engine: initial state has phi = " + num(phi) + " >= 0.64");
+      throw core::InputError("event engine: initial state has phi = " + core::format_number(phi) + " >= 0.64");
     core::Mixture realised = mixture;
     for (int a = 0; a < s_; ++a) realised.fraction[a] = static_cast<double>(count[a]) / N_;
     rate1_ = enskog_cpp_rate_T1(realised, n, phi);
@@ -357,17 +352,17 @@ class EventEngine::Impl {
       const double lambda = vbar / (rate1_ * sqrtT_);
       const double per_collision = lambda * (reference_ ? 2.0 / L_ : 1.5 / w_);
       if (per_collision > kMaxEventsPerCollision)
-        throw core::InputError("mixture.phi = " + num(phi) + " is too dilute for the event engine in this box: about " +
-                               num(per_collision) + " events (" + (reference_ ? "horizons" : "cell crossings") +
-                               ") per collision (mean free path " + num(lambda) + ", " +
-                               (reference_ ? "box " + num(L_) : "cells " + num(w_)) + " wide; at most " +
-                               num(kMaxEventsPerCollision) + " are run, minutes per collision); raise mixture.phi");
+        throw core::InputError("mixture.phi = " + core::format_number(phi) + " is too dilute for the event engine in this box: about " +
+                               core::format_number(per_collision) + " events (" + (reference_ ? "horizons" : "cell crossings") +
+                               ") per collision (mean free path " + core::format_number(lambda) + ", " +
+                               (reference_ ? "box " + core::format_number(L_) : "cells " + core::format_number(w_)) + " wide; at most " +
+                               core::format_number(kMaxEventsPerCollision) + " are run, minutes per collision); raise mixture.phi");
     }
 
     // overlap check of the initial state, then the first predictions
     const double g = min_gap_over_sigma();
     if (g < -1e-9)
-      throw core::InputError("event engine: the initial state overlaps (smallest gap " + num(g) + " sigma_ij)");
+      throw core::InputError("event engine: the initial state overlaps (smallest gap " + core::format_number(g) + " sigma_ij)");
     check_events_ = reference_ ? static_cast<std::uint64_t>(std::max(64.0, kInterruptCheckPairs / N_)) : kInterruptCheckEvents;
     for (std::int32_t i = 0; i < N_; ++i) {
       predict_collision(i);
@@ -1236,7 +1231,7 @@ class EventEngine::Impl {
     // T_i[0] = inf", status 1). Stop with the reason while every figure is still sound.
     if (!(KE_ > 1e-250 * KE_target_))
       throw core::RunError("event engine: without rescaling the temperature fell below 1e-250 of its start (ln T/T0 = " +
-                           num(std::log(KE_ / KE_target_)) + "), near the end of double precision; " +
+                           core::format_number(std::log(KE_ / KE_target_)) + "), near the end of double precision; " +
                            "run.rescale = true (the default) has no such limit");
     update_temperature();
     predict_all_afresh();
@@ -1429,7 +1424,7 @@ class EventEngine::Impl {
     const double mft = sqrtT_ > 0.0 ? 1.0 / (rate1_ * sqrtT_) : kNever;
     if (now_ - stall_time_ < 1e-9 * mft) {
       std::string msg = "event engine: the run stalls (" + std::to_string(events_ - stall_events_) +
-                        " events while the clock advanced " + num(now_ - stall_time_) +
+                        " events while the clock advanced " + core::format_number(now_ - stall_time_) +
                         ", less than 1e-9 mean free times): ";
       const std::uint64_t coll = ncoll_ - stall_coll_, tc = tc_elastic_ - stall_tc_;
       const double alpha_min = *std::min_element(alpha_.begin(), alpha_.end());
@@ -1437,7 +1432,7 @@ class EventEngine::Impl {
         // the TC model made most of them elastic: not a collapse it can break, but pairs that
         // keep no relative speed after an inelastic collision (alpha_ij ~ 0) and so stick
         msg += "the TC model made " + std::to_string(tc) + " of its " + std::to_string(coll) +
-               " collisions elastic, so pairs are sticking: the smallest restitution, " + num(alpha_min) +
+               " collisions elastic, so pairs are sticking: the smallest restitution, " + core::format_number(alpha_min) +
                ", leaves them no relative speed; raise it (mixture.alpha / alpha_ij)";
       else
         msg += "inelastic collapse? Enable or raise engine.tc";
@@ -1682,7 +1677,7 @@ EventEngine::EventEngine(const core::Scene& scene, const core::BoxCount& box, st
     : impl_(std::make_unique<Impl>(scene.mixture, scene.engine, scene.run,
                                    core::make_initial_state(scene.mixture, box, seed))) {
   if (!(scene.run.equilibrate_cpp >= 0.0))
-    throw core::InputError("run.equilibrate_cpp = " + num(scene.run.equilibrate_cpp) + " must be >= 0");
+    throw core::InputError("run.equilibrate_cpp = " + core::format_number(scene.run.equilibrate_cpp) + " must be >= 0");
   impl_->equilibrate(scene.run.equilibrate_cpp);
 }
 

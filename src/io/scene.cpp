@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/io/json.hpp"
 
 namespace granmix::io {
@@ -26,11 +27,7 @@ std::string num(double v) {
   if (out.find_first_of(".eEn") == std::string::npos) out += ".0";
   return out;
 }
-std::string short_num(double v) {
-  std::ostringstream s;
-  s << std::setprecision(10) << v;
-  return s.str();
-}
+std::string short_num(double v) { return core::format_number(v, 10); }
 
 const std::vector<KeyInfo> kKeys = {
     {"mixture", "x1", "float", "binary shorthand: mole fraction of species 1, in (0, 1)"},

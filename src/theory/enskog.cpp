@@ -15,6 +15,8 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "granmix/core/format.hpp"
+
 namespace granmix::theory {
 
 namespace {
@@ -26,12 +28,7 @@ constexpr double kSymTolerance = 1e-12; // |alpha_ij - alpha_ji| allowed (the me
 constexpr double kLnGammaBracket = 30.0; // initial bracket for ln(T1/T2) (theory.md section 3)
 constexpr double kRootTolerance = 1e-14; // step tolerance in ln T_i, i.e. relative tolerance in T_i
 
-std::string fmt(double v) {
-  std::ostringstream s;
-  s.precision(12);
-  s << v;
-  return s.str();
-}
+std::string fmt(double v) { return core::format_number(v, 12); }
 
 [[noreturn]] void fail(const std::string& field, double value, const std::string& range) {
   throw std::invalid_argument("enskog: " + field + " = " + fmt(value) + " is outside the allowed range " + range);

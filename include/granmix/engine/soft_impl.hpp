@@ -42,6 +42,7 @@
 
 #include "granmix/analysis/spectra.hpp"
 #include "granmix/core/error.hpp"
+#include "granmix/core/format.hpp"
 #include "granmix/core/initial_state.hpp"
 #include "granmix/core/interrupt.hpp"
 #include "granmix/engine/engine.hpp"
@@ -220,8 +221,8 @@ class SoftEngine final : public SoftEngineBase {
   /// Throws core::InputError when the recorder's L or N differs from the engine's.
   analysis::ModeRecord mode_record(const analysis::ModeRecorder& recorder) const override {
     if (recorder.L() != L_ || recorder.N() != static_cast<std::int64_t>(N_))
-      throw core::InputError("soft engine: the mode recorder (L = " + num(recorder.L()) + ", N = " +
-                             std::to_string(recorder.N()) + ") differs from the engine's (L = " + num(L_) +
+      throw core::InputError("soft engine: the mode recorder (L = " + core::format_number(recorder.L()) + ", N = " +
+                             std::to_string(recorder.N()) + ") differs from the engine's (L = " + core::format_number(L_) +
                              ", N = " + std::to_string(N_) + ")");
     const auto& vecs = recorder.vectors();
     const int nv = static_cast<int>(vecs.size());
@@ -323,16 +324,12 @@ class SoftEngine final : public SoftEngineBase {
           // 0.1 / 10.5 read 0.00952381, which is itself refused: a helper's probe)
           const double most = kMaxPairOverlap * m.sigma_ij(a, b) / m.sigma_ref();
           const double unit = std::pow(10.0, std::floor(std::log10(most)) - 5.0);
-          std::ostringstream rel_text, most_text;
-          rel_text.precision(12);
-          rel_text << rel;
-          most_text.precision(6);
-          most_text << std::floor(most / unit * (1.0 + 1e-12)) * unit;
+          const std::string most_text = core::format_number(std::floor(most / unit * (1.0 + 1e-12)) * unit);
           throw core::InputError(
-              "engine.overlap = " + num(e.overlap) + " gives the " + std::to_string(a + 1) + "-" + std::to_string(b + 1) +
-              " pair (sigma = " + num(m.sigma_ij(a, b) / m.sigma_ref()) + " sigma12) an overlap of " + rel_text.str() +
-              " of its contact distance at its rms speed, above the " + num(kMaxPairOverlap) +
-              " allowed: use engine.overlap <= " + most_text.str());
+              "engine.overlap = " + core::format_number(e.overlap) + " gives the " + std::to_string(a + 1) + "-" + std::to_string(b + 1) +
+              " pair (sigma = " + core::format_number(m.sigma_ij(a, b) / m.sigma_ref()) + " sigma12) an overlap of " + core::format_number(rel, 12) +
+              " of its contact distance at its rms speed, above the " + core::format_number(kMaxPairOverlap) +
+              " allowed: use engine.overlap <= " + most_text);
         }
       }
     k_ = physics::stiffness_for_overlap(T0_, e.overlap, m.sigma_ref());
@@ -369,33 +366,33 @@ class SoftEngine final : public SoftEngineBase {
     if (e.steps_per_contact < 10)
       throw core::InputError("engine.steps_per_contact = " + std::to_string(e.steps_per_contact) +
                              " gives a time step larger than the limit t_c/10 of the shortest contact (t_c = " +
-                             num(tc_min) + ")");
+                             core::format_number(tc_min) + ")");
     if (cut_max >= 0.5 * L_)
-      throw core::InputError("soft engine: the box side L = " + num(L_) + " must exceed twice the largest cutoff " +
-                             num(cut_max) + " (sigma_ij + skin); enlarge the box or reduce engine.skin");
+      throw core::InputError("soft engine: the box side L = " + core::format_number(L_) + " must exceed twice the largest cutoff " +
+                             core::format_number(cut_max) + " (sigma_ij + skin); enlarge the box or reduce engine.skin");
     // Settings no run can get through, refused here rather than found after 1e7 steps (tens of
     // seconds; engine.overlap = 1e-300 stepped with dt = 0 for 20 s before its stop) or at the
     // first step (engine.skin = 1e-9: "a particle may have moved ... > skin" at step 1).
     if (!(dt_ > 0.0) || !std::isfinite(dt_))
-      throw core::InputError("engine.overlap = " + num(e.overlap) + " gives a time step dt = " + num(dt_) +
+      throw core::InputError("engine.overlap = " + core::format_number(e.overlap) + " gives a time step dt = " + core::format_number(dt_) +
                              " (the contact time underflows: contacts too stiff to integrate); raise engine.overlap");
     {
       const double per_step = dilute_contacts_per_step(T0_);
       const double limit = 20.0 * static_cast<double>(stall_steps_);
       if (!(per_step * limit >= 1.0))
-        throw core::InputError("soft engine: a collision would take about " + num(1.0 / per_step) +
-                               " steps (dilute-gas estimate at dt = " + num(dt_) + ", engine.overlap = " + num(e.overlap) +
-                               ", mixture.phi = " + num(m.phi) + ", N = " + std::to_string(N_) + "), more than " +
-                               num(limit) + ": raise engine.overlap (steps per collision scale as 1/overlap), lower " +
+        throw core::InputError("soft engine: a collision would take about " + core::format_number(1.0 / per_step) +
+                               " steps (dilute-gas estimate at dt = " + core::format_number(dt_) + ", engine.overlap = " + core::format_number(e.overlap) +
+                               ", mixture.phi = " + core::format_number(m.phi) + ", N = " + std::to_string(N_) + "), more than " +
+                               core::format_number(limit) + ": raise engine.overlap (steps per collision scale as 1/overlap), lower " +
                                "engine.steps_per_contact, raise mixture.phi or box.N");
       double v2 = 0;
       for (std::size_t i = 0; i < init.vx.size(); ++i)
         v2 = std::max(v2, init.vx[i] * init.vx[i] + init.vy[i] * init.vy[i] + init.vz[i] * init.vz[i]);
       const double travel = std::sqrt(v2) * dt_;
       if (!(travel <= 0.5 * skin_))
-        throw core::InputError("engine.skin = " + num(e.skin) + " (x sigma12 = " + num(skin_) +
-                               ") is less than two steps' travel of the fastest particle (" + num(travel) +
-                               " per step at dt = " + num(dt_) + "): the neighbour list would be rebuilt every step or " +
+        throw core::InputError("engine.skin = " + core::format_number(e.skin) + " (x sigma12 = " + core::format_number(skin_) +
+                               ") is less than two steps' travel of the fastest particle (" + core::format_number(travel) +
+                               " per step at dt = " + core::format_number(dt_) + "): the neighbour list would be rebuilt every step or " +
                                "outrun; raise engine.skin (default 0.3)");
     }
     {  // size classes: one cell grid for species of equal cutoffs (kernels/neighbor.hpp)
@@ -523,15 +520,8 @@ class SoftEngine final : public SoftEngineBase {
     const double overlap = worst_pair(pi, pj), limit = scene_.engine.overlap_limit * target_overlap_;
     if (pi >= 0 && overlap > limit)
       throw core::InputError("soft engine: the initial state overlaps: particles " + std::to_string(pi) + " and " +
-                             std::to_string(pj) + " at delta/sigma12 = " + num(overlap) + ", beyond the limit " +
-                             num(limit) + " (engine.overlap_limit x engine.overlap)");
-  }
-
-  static std::string num(double v) {
-    std::ostringstream s;
-    s.precision(6);
-    s << v;
-    return s.str();
+                             std::to_string(pj) + " at delta/sigma12 = " + core::format_number(overlap) + ", beyond the limit " +
+                             core::format_number(limit) + " (engine.overlap_limit x engine.overlap)");
   }
 
   /// Owner blocks' segments and list parts from block_totals_ (one block on devices): block t
@@ -660,10 +650,10 @@ class SoftEngine final : public SoftEngineBase {
     // last rebuild: the list holds every pair within sigma_ij while 2 travel_ <= skin.
     if (!std::isfinite(u2))
       throw core::RunError("soft engine: a velocity became NaN or Inf at step " + std::to_string(steps_) + " (dt = " +
-                           num(dt_) + "); the contact is too stiff for the time step or the state blew up");
+                           core::format_number(dt_) + "); the contact is too stiff for the time step or the state blew up");
     travel_ += std::sqrt(u2) * dt_;
     if (!(travel_ <= skin_))
-      throw core::RunError("soft engine: a particle may have moved " + num(travel_) + " > skin " + num(skin_) +
+      throw core::RunError("soft engine: a particle may have moved " + core::format_number(travel_) + " > skin " + core::format_number(skin_) +
                            " between neighbour-list rebuilds at step " + std::to_string(steps_) +
                            "; raise engine.steps_per_contact or engine.skin");
     const bool rebuilt = 2.0 * travel_ > skin_;
@@ -721,10 +711,10 @@ class SoftEngine final : public SoftEngineBase {
       const std::string advice =
           scene_.engine.overlap_limit < kSoundOverlapRatio
               ? "a sound run's largest overlap is about 2.5 x engine.overlap, so engine.overlap_limit = " +
-                    num(scene_.engine.overlap_limit) + " stops it: raise engine.overlap_limit (default 10)"
+                    core::format_number(scene_.engine.overlap_limit) + " stops it: raise engine.overlap_limit (default 10)"
               : "the contacts are too soft for these speeds or a cluster is compressed (lower engine.overlap)";
-      throw core::RunError("soft engine: overlap delta/sigma12 = " + num(worst) + " (" + num(worst / target_overlap_) +
-                           " x the target) exceeds the limit " + num(limit) +
+      throw core::RunError("soft engine: overlap delta/sigma12 = " + core::format_number(worst) + " (" + core::format_number(worst / target_overlap_) +
+                           " x the target) exceeds the limit " + core::format_number(limit) +
                            " (engine.overlap_limit x engine.overlap) by step " + std::to_string(steps_) + ", pair (" +
                            std::to_string(pi) + ", " + std::to_string(pj) + "); " + advice);
     }
@@ -745,9 +735,9 @@ class SoftEngine final : public SoftEngineBase {
       const double limit_abs = std::max(energy_tolerance_ * std::abs(energy0_), walk);
       if (std::abs(E - energy0_) > limit_abs)
         throw core::RunError("soft engine: total energy of an elastic run drifted by " +
-                             num((E - energy0_) / energy0_) + " (limit " + num(limit_abs / std::abs(energy0_)) +
-                             ": the larger of " + num(energy_tolerance_) + " and 5x the integration error's random " +
-                             "walk over " + num(contacts) + " contacts) by step " + std::to_string(steps_) +
+                             core::format_number((E - energy0_) / energy0_) + " (limit " + core::format_number(limit_abs / std::abs(energy0_)) +
+                             ": the larger of " + core::format_number(energy_tolerance_) + " and 5x the integration error's random " +
+                             "walk over " + core::format_number(contacts) + " contacts) by step " + std::to_string(steps_) +
                              "; raise engine.steps_per_contact");
     }
   }
@@ -862,12 +852,12 @@ class SoftEngine final : public SoftEngineBase {
     const double expected = per_step * static_cast<double>(since);
     if (expected >= 20.0)
       throw core::RunError("soft engine: no contact in " + std::to_string(since) + " steps, where a dilute gas of " +
-                           "this density and temperature would have had " + num(expected) +
+                           "this density and temperature would have had " + core::format_number(expected) +
                            ": the gas does not collide (its velocities vanished?)");
     throw core::RunError("soft engine: no contact in " + std::to_string(since) + " steps: a collision takes about " +
-                         num(1.0 / per_step) + " steps here (dilute-gas estimate at dt = " + num(dt_) +
-                         ", engine.overlap = " + num(scene_.engine.overlap) + ", mixture.phi = " +
-                         num(scene_.mixture.phi) + "), about " + num(0.5 * N_ / per_step) +
+                         core::format_number(1.0 / per_step) + " steps here (dilute-gas estimate at dt = " + core::format_number(dt_) +
+                         ", engine.overlap = " + core::format_number(scene_.engine.overlap) + ", mixture.phi = " +
+                         core::format_number(scene_.mixture.phi) + "), about " + core::format_number(0.5 * N_ / per_step) +
                          " steps per cpp; raise engine.overlap (steps per collision scale as 1/overlap), lower " +
                          "engine.steps_per_contact or raise mixture.phi");
   }
