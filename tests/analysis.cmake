@@ -6,3 +6,14 @@ granmix_add_unit_test(test_analysis_modes test_analysis_modes.cpp granmix_analys
 if(TARGET granmix_event)
   granmix_add_kokkos_test(test_analysis_engine test_analysis_engine.cpp granmix_analysis granmix_run)
 endif()
+# The bracket script (scripts/bracket.sh, README "Vortex detector"): two box sizes, two replicates
+# each, 100 cpp, so the script never rots. 0.6 L_vortex stays stable; at 1.6 L_vortex ln E of shell
+# 1 grows at 0.073 per cpp (methods.md §2), the level 20 is crossed within ~60 cpp of the transient.
+if(TARGET granmix_event)
+  add_test(NAME analysis.bracket_script.quick
+           COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/bracket.sh ${PROJECT_SOURCE_DIR}/scenes/default.toml 100 2
+                   "0.6 1.6" ${PROJECT_BINARY_DIR}/bracket_quick -- --threads 1)
+  set_tests_properties(analysis.bracket_script.quick PROPERTIES TIMEOUT 300
+                       ENVIRONMENT GRANMIX_BUILD=${PROJECT_BINARY_DIR}
+                       PASS_REGULAR_EXPRESSION "\\| 0\\.6 \\| 96 \\| 2 \\| 0 / 2 \\|.*\\| 1\\.6 \\| 1825 \\| 2 \\| 2 / 2 \\|")
+endif()

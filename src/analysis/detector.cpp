@@ -103,17 +103,61 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
       t.saturated = t.dominates && !t.growing && t.growth_since_skip >= ds.dominance;
     }
   }
-  if (t.dominates && (t.growing || t.saturated)) {
-    // first record from which the instantaneous dominance holds to the end
-    std::optional<double> onset;
-    for (std::size_t r = R; r-- > first;) {
-      const auto& e = get(s.records[r]);
-      if (low_of(e) >= ds.dominance * high_of(e))
-        onset = s.records[r].cpp;
-      else
-        break;
+  // Windows of window_cpp starting at each record after skip_cpp that fit in the run: the largest mean
+  // of E_low (per shell, the largest of the lowest shells, as the dominance test takes it) and the
+  // first window whose mean reaches the level.
+  std::optional<std::size_t> level_first;
+  std::size_t level_end = R;  // one past the last record of that window
+  {
+    const double end = s.records.back().cpp;
+    std::vector<double> sum(ns, 0.0);
+    std::size_t hi = first;  // the window of record lo holds the records [lo, hi)
+    for (std::size_t lo = first; lo < R; ++lo) {
+      const double t_end = s.records[lo].cpp + ds.window_cpp;
+      if (t_end > end + 1e-9 * std::max(1.0, end)) break;
+      for (; hi < R && s.records[hi].cpp <= t_end + 1e-9 * std::max(1.0, t_end); ++hi) {
+        const auto& e = get(s.records[hi]);
+        for (std::size_t i = 0; i < ns; ++i) sum[i] += e[i];
+      }
+      const auto n = static_cast<double>(hi - lo);
+      if (hi - lo >= static_cast<std::size_t>(ds.min_records)) {
+        const double m = low_of(sum) / n;
+        t.peak_window_mean = std::max(t.peak_window_mean, m);
+        if (!level_first && m >= ds.level) {
+          level_first = lo;
+          level_end = hi;
+        }
+      }
+      const auto& e = get(s.records[lo]);
+      for (std::size_t i = 0; i < ns; ++i) sum[i] -= e[i];
     }
-    t.onset_cpp = onset;
+    // the final window (records from win_first to the end), which need not start at a record of a
+    // full window above
+    const double m = low_of(mean) / static_cast<double>(R - win_first);
+    t.peak_window_mean = std::max(t.peak_window_mean, m);
+    if (!level_first && m >= ds.level) level_first = win_first;
+  }
+  t.above_level = t.peak_window_mean >= ds.level;
+  if (t.unstable()) {
+    // The window that judged the run, [jb, je): the final one for dominance, the first at the level
+    // when that is earlier. The onset is the first record of it where the instantaneous criterion
+    // holds (its start when none does: its mean, not each record, judged the run), taken back over
+    // every earlier record where the criterion holds without a break.
+    auto holds = [&](const std::vector<double>& e) {
+      const double lo = low_of(e);
+      return lo >= ds.dominance * high_of(e) || lo >= ds.level;
+    };
+    std::size_t jb = R, je = R;
+    if (t.dominates && (t.growing || t.saturated)) jb = win_first;
+    if (level_first && *level_first < jb) {
+      jb = *level_first;
+      je = level_end;
+    }
+    std::size_t r = jb;
+    while (r < je && !holds(get(s.records[r]))) ++r;
+    if (r == je) r = jb;
+    while (r > first && holds(get(s.records[r - 1]))) --r;
+    t.onset_cpp = s.records[r].cpp;
   }
   return t;
 }
@@ -125,6 +169,7 @@ DetectorSettings DetectorSettings::from_scene(const core::Scene& scene) {
   d.dominance = scene.analysis.dominance;
   d.window_cpp = scene.analysis.window_cpp;
   d.growth_sigma = scene.analysis.growth_sigma;
+  d.level = scene.analysis.level;
   d.skip_cpp = scene.run.skip_cpp;
   return d;
 }
@@ -140,6 +185,7 @@ void DetectorSettings::validate() const {
   if (!(window_cpp > 0) || !std::isfinite(window_cpp)) bad("analysis.window_cpp", window_cpp, "> 0");
   if (!(skip_cpp >= 0) || !std::isfinite(skip_cpp)) bad("run.skip_cpp", skip_cpp, ">= 0");
   if (!(growth_sigma > 0) || !std::isfinite(growth_sigma)) bad("analysis.growth_sigma", growth_sigma, "> 0");
+  if (!(level > 1) || !std::isfinite(level)) bad("analysis.level", level, "> 1");
   if (min_records < 3) bad("min_records", min_records, ">= 3");
 }
 
@@ -196,20 +242,27 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
   res.transverse = trend(s, ds, first, win, get_perp);
   res.density = trend(s, ds, first, win, get_density);
   const auto& t = res.transverse;
-  if (t.dominates && (t.growing || t.saturated)) {
+  if (t.unstable()) {
     res.verdict = Verdict::unstable;
     res.vortex_onset_cpp = t.onset_cpp;
-    why << "unstable: lowest shell dominates by " << t.dominance_ratio << " >= " << ds.dominance;
-    if (t.growing)
-      why << " and grows at " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp";
-    else
-      why << " and has grown by " << t.growth_since_skip << " since the transient (saturated vortex)";
+    if (t.dominates && (t.growing || t.saturated)) {
+      why << "unstable: lowest shell dominates by " << t.dominance_ratio << " >= " << ds.dominance;
+      if (t.growing)
+        why << " and grows at " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp";
+      else
+        why << " and has grown by " << t.growth_since_skip << " since the transient (saturated vortex)";
+      if (t.above_level) why << "; its window mean reached " << t.peak_window_mean << " >= level " << ds.level;
+    } else {
+      why << "unstable: the lowest shell's window mean reached " << t.peak_window_mean << " >= level " << ds.level
+          << " times an uncorrelated gas (dominance " << t.dominance_ratio << " over the higher shells, which grow too)";
+    }
   } else {
     res.verdict = Verdict::stable;
     why << "stable: dominance " << t.dominance_ratio << (t.dominates ? " >= " : " < ") << ds.dominance
         << ", growth " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp"
         << (t.growing ? " (significant)" : " (not significant)");
     if (t.dominates) why << "; dominant but neither growing nor grown since the transient (steady plateau)";
+    why << "; largest window mean " << t.peak_window_mean << " < level " << ds.level;
   }
   if (res.clusters()) {
     res.cluster_onset_cpp = res.density.onset_cpp;

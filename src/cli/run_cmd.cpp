@@ -398,8 +398,9 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
 
   // The run's figures (Figures: the JSON and granmix/summary). A verdict exists only where the
   // detector judged a replicate: with R > 1 vortex_unstable is the paper's rule (any judged
-  // replicate unstable) and vortex_onset_cpp the earliest onset among them; vortex_reason and
-  // cluster_onset_cpp are the first replicate's.
+  // replicate unstable), vortex_onset_cpp and cluster_onset_cpp the earliest onsets among them,
+  // and vortex_reason that of the first replicate whose verdict is the ensemble's (it was the
+  // first replicate's, which read "stable: ..." beside vortex_unstable = true: a helper's probe).
   const double nan = std::numeric_limits<double>::quiet_NaN();
   Figures fig;
   fig.text("engine", sc.engine.kind);
@@ -438,9 +439,10 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     fig.number("vortex_onset_cpp", onset);
     fig.integer("unstable_replicates", S.unstable);
     fig.integer("judged_replicates", S.judged);
-    if (r0.detector) fig.text("vortex_reason", r0.detector->reason);
-    fig.number("cluster_onset_cpp",
-               r0.detector && r0.detector->cluster_onset_cpp ? *r0.detector->cluster_onset_cpp : nan);
+    const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];
+    if (witness.detector) fig.text("vortex_reason", witness.detector->reason);
+    fig.integer("vortex_reason_replicate", S.witness);
+    fig.number("cluster_onset_cpp", S.earliest_cluster_onset_cpp);
   }
   if (soft) {
     fig.count("steps", S.steps, R);
@@ -492,7 +494,10 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
       if (std::isfinite(S.earliest_onset_cpp)) std::cout << ", earliest onset at " << fmt(S.earliest_onset_cpp) << " cpp";
       std::cout << " (theory: " << (box.L_over_sigma_ref > th.L_vortex_over_sigma12 ? "unstable" : "stable")
                 << " at L/L_vortex = " << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << ")\n";
-      if (r0.detector) std::cout << "  first replicate: " << r0.detector->reason << "\n";
+      const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];
+      if (witness.detector)
+        std::cout << "  " << (R == 1 ? std::string("verdict") : "replicate " + std::to_string(S.witness)) << ": "
+                  << witness.detector->reason << "\n";
     }
     if (soft)
       std::cout << "\n  soft engine: "

@@ -485,15 +485,22 @@ ReplicateSummary summarise_replicates(const std::vector<RunResult>& runs) {
   out.particle_steps_per_second = collect_run([](const RunResult& r) { return r.soft.particle_steps_per_second; });
   out.dt = collect_run([](const RunResult& r) { return r.soft.dt; });
   for (const auto& r : runs) out.max_overlap_over_sigma = std::max(out.max_overlap_over_sigma, r.soft.max_overlap_over_sigma);
-  for (const auto& r : runs) {
+  int first_judged = -1, first_unstable = -1;
+  for (std::size_t k = 0; k < runs.size(); ++k) {
+    const auto& r = runs[k];
     if (!r.detector || r.detector->verdict == analysis::Verdict::undetermined) continue;
     ++out.judged;
+    if (first_judged < 0) first_judged = static_cast<int>(k);
     if (r.detector->verdict == analysis::Verdict::unstable) {
       ++out.unstable;
+      if (first_unstable < 0) first_unstable = static_cast<int>(k);
       const double on = r.summary.vortex_onset_cpp;
       if (std::isfinite(on) && !(on >= out.earliest_onset_cpp)) out.earliest_onset_cpp = on;
     }
+    if (r.detector->cluster_onset_cpp && !(*r.detector->cluster_onset_cpp >= out.earliest_cluster_onset_cpp))
+      out.earliest_cluster_onset_cpp = *r.detector->cluster_onset_cpp;
   }
+  out.witness = first_unstable >= 0 ? first_unstable : (first_judged >= 0 ? first_judged : 0);
   return out;
 }
 

@@ -68,6 +68,7 @@ const std::vector<KeyInfo> kKeys = {
     {"analysis", "window_cpp", "float", "detector: growth window at the end of the run, (0, 1e9] cpp; default 50"},
     {"analysis", "low_n2", "integer", "detector: shells with |n|^2 <= low_n2 are the lowest (1: 2pi/L; 4: also 4pi/L), [1, 15]; default 1"},
     {"analysis", "growth_sigma", "float", "detector: standard errors by which the growth slope must exceed 0, > 0; default 3"},
+    {"analysis", "level", "float", "detector: mean E of the lowest shells over a window (uncorrelated gas: 1) that is unstable whatever the higher shells do, > 1; default 20"},
     {"output", "file", "string", "HDF5 output file (\"\" for none); default \"\""},
     {"output", "snapshots_every_cpp", "float", "particle snapshot interval, [0, 1e9] cpp (0: first and last only); default 0"},
 };
@@ -466,6 +467,7 @@ core::Scene parse_scene(const std::string& text, const std::string& source, cons
   an.window_cpp = r.number("analysis", "window_cpp", an.window_cpp, 0.0, 1e9, true, false, "(0, 1e9]");
   an.low_n2 = static_cast<int>(r.integer("analysis", "low_n2", an.low_n2, 1, 15));
   an.growth_sigma = r.number("analysis", "growth_sigma", an.growth_sigma, 0.0, inf, true, true, "(0, inf)");
+  an.level = r.number("analysis", "level", an.level, 1.0, inf, true, true, "(1, inf)");
 
   auto& out = sc.output;
   out.file = r.string("output", "file", out.file);
@@ -540,7 +542,7 @@ std::string scene_to_toml(const core::Scene& sc) {
   const auto& a = sc.analysis;
   o << "\n[analysis]\nvortex = " << (a.vortex ? "true" : "false") << "\nmodes_every_cpp = " << num(a.modes_every_cpp)
     << "\nshells = " << a.shells << "\ndominance = " << num(a.dominance) << "\nwindow_cpp = " << num(a.window_cpp)
-    << "\nlow_n2 = " << a.low_n2 << "\ngrowth_sigma = " << num(a.growth_sigma) << "\n";
+    << "\nlow_n2 = " << a.low_n2 << "\ngrowth_sigma = " << num(a.growth_sigma) << "\nlevel = " << num(a.level) << "\n";
   o << "\n[output]\nfile = " << toml_quote(sc.output.file) << "\nsnapshots_every_cpp = " << num(sc.output.snapshots_every_cpp)
     << "\n";
   return o.str();

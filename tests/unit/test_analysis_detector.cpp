@@ -66,13 +66,63 @@ TEST(AnalysisDetector, GrowingLowestShellIsUnstableWithTheRightOnset) {
 }
 
 TEST(AnalysisDetector, DominantSteadyPlateauIsStableAndNotSaturated) {
-  auto perp = [](int i, double) { return i == 0 ? 50.0 : 1.0; };
+  // A plateau of 10 (a stable HCS at 0.95 L_vortex: 1 / (1 - 0.95^2) = 10.3) dominating flat higher
+  // shells tenfold, below the level 20.
+  auto perp = [](int i, double) { return i == 0 ? 10.0 : 1.0; };
   const auto r = ga::detect_vortex(series(300, perp, flat, 0.1, 3), ga::DetectorSettings{});
-  EXPECT_EQ(r.verdict, ga::Verdict::stable);
+  EXPECT_EQ(r.verdict, ga::Verdict::stable) << r.reason;
   EXPECT_TRUE(r.transverse.dominates);
   EXPECT_FALSE(r.transverse.growing);
   EXPECT_FALSE(r.transverse.saturated);  // it never grew: a steady (if enhanced) plateau
+  EXPECT_FALSE(r.transverse.above_level);
+  // the largest 50-cpp window mean of a plateau of 10 with 10 % noise per record: 10 within a few
+  // per cent (0.1 / sqrt(51) = 1.4 % per window; 2 % is the largest of ~230 windows)
+  EXPECT_NEAR(r.transverse.peak_window_mean, 10.0, 0.3);
   EXPECT_NE(r.reason.find("steady plateau"), std::string::npos);
+}
+
+TEST(AnalysisDetector, LowestShellFarAboveTheLevelIsUnstableThoughTheSecondGrowsToo) {
+  // Above sqrt(2) L_vortex the shell n2 = 2 is unstable too (a helper's probe: at 2 L_vortex shell 1
+  // grew from 7 to a window mean of 186 while shell 2 held 69, dominance 2.7 < 3, and the run was
+  // judged stable). Shell 1 grows at 0.06 per cpp in ln E from 100 cpp and saturates at 400, shell 2
+  // at 0.04 and saturates at 200: dominance 2 at the end.
+  auto perp = [](int i, double c) {
+    if (i == 0) return std::min(400.0, 1.0 + std::exp(0.06 * (c - 100)));
+    if (i == 1) return std::min(200.0, 1.0 + std::exp(0.04 * (c - 100)));
+    return 1.0;
+  };
+  const auto r = ga::detect_vortex(series(400, perp, flat, 0.1, 7), ga::DetectorSettings{});
+  EXPECT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
+  EXPECT_FALSE(r.transverse.dominates);
+  EXPECT_TRUE(r.transverse.above_level);
+  EXPECT_NE(r.reason.find(">= level"), std::string::npos) << r.reason;
+  // Onset: shell 1 reaches the level 20 at 100 + ln 19 / 0.06 = 149.1 cpp (before it dominates shell 2
+  // by 3, at ~155); from then on E1 >= 20 at every record. The record noise (10 %) moves the crossing
+  // by ln(1.1) / 0.06 = 1.6 cpp per standard deviation; 5 cpp is three of them.
+  ASSERT_TRUE(r.vortex_onset_cpp.has_value());
+  EXPECT_NEAR(*r.vortex_onset_cpp, 100 + std::log(19.0) / 0.06, 5.0);
+  // with the level out of reach the same series is stable: the old rule alone
+  ga::DetectorSettings high;
+  high.level = 1e6;
+  EXPECT_EQ(ga::detect_vortex(series(400, perp, flat, 0.1, 7), high).verdict, ga::Verdict::stable);
+}
+
+TEST(AnalysisDetector, EveryUnstableVerdictHasAnOnset) {
+  // A helper's probe: runs judged unstable on the final window's mean, whose last record dipped below
+  // dominance by 3 (ratio 2.4), had no onset (NaN), since the onset needed dominance at every later
+  // record. Shell 1 grows from 60 cpp to a plateau of 12 (below the level), dominating flat higher
+  // shells, and its last record is pulled down to 2: the window's mean still dominates.
+  auto perp = [](int i, double c) {
+    if (i != 0) return 1.0;
+    if (c > 299.5) return 2.0;
+    return std::min(12.0, 1.0 + std::exp(0.08 * (c - 60)));
+  };
+  const auto r = ga::detect_vortex(series(300, perp, flat, 0.05, 8), ga::DetectorSettings{});
+  ASSERT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
+  EXPECT_TRUE(r.transverse.saturated);
+  ASSERT_TRUE(r.vortex_onset_cpp.has_value());
+  // dominance by 3 from 60 + ln 2 / 0.08 = 68.7 cpp (noise 5 %: 0.6 cpp per standard deviation)
+  EXPECT_NEAR(*r.vortex_onset_cpp, 60 + std::log(2.0) / 0.08, 3.0);
 }
 
 TEST(AnalysisDetector, VortexThatGrewAndSaturatedIsUnstable) {
@@ -115,6 +165,9 @@ TEST(AnalysisDetector, ShortRunIsUndeterminedAndBadSettingsThrow) {
   d = {};
   d.dominance = 0.5;
   EXPECT_THROW(ga::detect_vortex(s, d), granmix::core::InputError);
+  d = {};
+  d.level = 1.0;  // an uncorrelated gas holds 1: the level must lie above it
+  EXPECT_THROW(ga::detect_vortex(s, d), granmix::core::InputError);
 }
 
 TEST(AnalysisDetector, SettingsComeFromTheScene) {
@@ -123,11 +176,13 @@ TEST(AnalysisDetector, SettingsComeFromTheScene) {
   sc.analysis.window_cpp = 80;
   sc.analysis.low_n2 = 2;
   sc.analysis.growth_sigma = 4;
+  sc.analysis.level = 50;
   sc.run.skip_cpp = 30;
   const auto d = ga::DetectorSettings::from_scene(sc);
   EXPECT_EQ(d.dominance, 5);
   EXPECT_EQ(d.window_cpp, 80);
   EXPECT_EQ(d.low_n2, 2);
   EXPECT_EQ(d.growth_sigma, 4);
+  EXPECT_EQ(d.level, 50);
   EXPECT_EQ(d.skip_cpp, 30);
 }

@@ -86,8 +86,9 @@ ga::ModeSeries record(const Case& c, std::uint64_t seed, double every, double* z
 /// any change of the engine's arithmetic does too, so a marginal seed may go either way (measured:
 /// seed 7 at 1.5 L_vortex on OpenMP judged a steady plateau of dominance 3.2 in one run of CI,
 /// unstable in the next eight). Several seeds make the test a statement about the box size, which
-/// is what it checks.
-void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict expect, int replicates = 1) {
+/// is what it checks. `every_one`: all of them must (where the physics leaves no margin for chance).
+void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict expect, int replicates = 1,
+            bool every_one = false) {
   const Case c = make_case(engine, L_over_Lv, cpp);
   int agree = 0;
   std::string reasons;
@@ -100,13 +101,24 @@ void judged(const std::string& engine, double L_over_Lv, double cpp, ga::Verdict
     agree += r.verdict == expect ? 1 : 0;
     reasons += "seed " + std::to_string(7 + k) + ": " + r.reason + "\n";
   }
-  EXPECT_GT(2 * agree, replicates) << reasons;
+  if (every_one)
+    EXPECT_EQ(agree, replicates) << reasons;
+  else
+    EXPECT_GT(2 * agree, replicates) << reasons;
 }
 }  // namespace
 
 TEST(AnalysisEngine, Event_UnstableAboveLvortex) {
   // 1.5 L_vortex: ln E of shell 1 grows at (1 - alpha^2)/3 (1 - 1/1.5^2) = 0.067 per cpp; 200 cpp suffice.
   judged("event", 1.5, 200, ga::Verdict::unstable);
+}
+TEST(AnalysisEngine, Event_UnstableFarAboveLvortex) {
+  // 3 L_vortex (N = 13 610): the shells n2 = 1 to 8 are all unstable, ln E of shell 1 grows at
+  // 0.107 per cpp and of shell 2 at 0.093, so shell 1 never dominates shell 2 by 3 before both
+  // saturate; a helper's probe found 5 of 12 such runs judged stable with shell 1 at 280-1100 times
+  // an uncorrelated gas. Every replicate must be unstable (here by the level; with the level out of
+  // reach, analysis.level = 1e6, seed 10 is judged stable: dominance 2.54 < 3, shell 1 at 1280).
+  judged("event", 3.0, 300, ga::Verdict::unstable, 4, true);
 }
 TEST(AnalysisEngine, Event_StableAt0p6Lvortex) {
   judged("event", 0.6, 300, ga::Verdict::stable);

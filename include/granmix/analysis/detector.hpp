@@ -14,13 +14,26 @@
 /// significant, but the lowest shell has grown by at least F between the first window after skip_cpp and the
 /// final window: a vortex that grew and saturated within the run is not a stable state (methods.md §3.4:
 /// stable means a monotone, saturated spectrum), whereas an enhanced but steady plateau never grew.
+/// Also unstable ("vortex above the level") when the mean of E_low over some window of window_cpp after
+/// skip_cpp reaches `level` (default 20, in units of an uncorrelated gas), whatever the higher shells do:
+/// above sqrt(2) L_vortex the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F
+/// over it stops telling a vortex from noise (a helper's probe, 2026-12-22: at 2 and 3 L_vortex
+/// replicates whose shell 1 held 190-1100 times the uncorrelated level were judged stable, dominance
+/// 1.2-2.8). A stable HCS holds the lowest shell at a plateau of about 1/(1 - (L/L_vortex)^2) (measured,
+/// README "Vortex detector": no window mean above 7.2 in 96 runs of 400 cpp at 0.8 and 0.9 L_vortex,
+/// 12.1 in those judged stable at L_vortex), so a stable box reaches 20 only within ~3 % of L_vortex
+/// (1 / (1 - 0.975^2) = 20), where 400 cpp cannot bracket anyway.
 /// Stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp or the window holds
 /// fewer than min_records records.
-/// vortex_onset_cpp: the first record time (>= skip_cpp) from which E_low(t) >= F E_high(t) holds at every
-/// later record, reported when the verdict is unstable. The same test on E_density reports density growth
+/// vortex_onset_cpp, reported whenever the verdict is unstable: the first record time (>= skip_cpp) from
+/// which E_low(t) >= F E_high(t) or E_low(t) >= level holds at every record up to the window that judged
+/// the run (the final window, or the first window whose mean reached the level), and that window's start
+/// when the record before it fails (its mean, not each record in it, judged the run). skip_cpp itself means
+/// the criterion held from the first record judged. The same test on E_density reports density growth
 /// (clusters) and cluster_onset_cpp.
 ///
-/// Defaults (Scene: analysis.dominance = 3, window_cpp = 50, low_n2 = 1, growth_sigma = 3; run.skip_cpp = 20).
+/// Defaults (Scene: analysis.dominance = 3, window_cpp = 50, low_n2 = 1, growth_sigma = 3, level = 20;
+/// run.skip_cpp = 20).
 /// Reasoning on the monodisperse cases: shell 1 averages 3 vectors x 2 polarisations, so a single record of a
 /// stable gas fluctuates like a Gamma(6) variable (relative rms 0.41) and a stable HCS near threshold shows
 /// an enhanced but steady plateau; mean-over-window dominance by 3 is therefore not reached by noise, and the
@@ -43,9 +56,10 @@ struct DetectorSettings {
   double window_cpp = 50;     ///< final growth window, cpp > 0
   double skip_cpp = 20;       ///< HCS transient excluded, cpp >= 0
   double growth_sigma = 3.0;  ///< significance of the growth slope, > 0
+  double level = 20.0;        ///< window mean of E_low that is unstable whatever the higher shells do, > 1
   int min_records = 5;        ///< records needed inside the window, >= 3
 
-  /// From scene.analysis (low_n2, dominance, window_cpp, growth_sigma) and scene.run.skip_cpp.
+  /// From scene.analysis (low_n2, dominance, window_cpp, growth_sigma, level) and scene.run.skip_cpp.
   static DetectorSettings from_scene(const core::Scene& scene);
   /// Throws core::InputError naming the field, value and allowed range.
   void validate() const;
@@ -66,7 +80,11 @@ struct ShellTrend {
   /// run is too short for two separate windows.
   double growth_since_skip = 0;
   bool saturated = false;           ///< dominates, not growing now, but grew by >= F since the transient
-  std::optional<double> onset_cpp;  ///< first time of persistent dominance (when dominates && (growing || saturated))
+  /// the largest mean of E_low over a window of window_cpp after skip_cpp (min_records records or more)
+  double peak_window_mean = 0;
+  bool above_level = false;         ///< peak_window_mean >= level
+  std::optional<double> onset_cpp;  ///< first time of persistent dominance or level, when unstable()
+  bool unstable() const { return (dominates && (growing || saturated)) || above_level; }
 };
 
 struct DetectorResult {
@@ -78,7 +96,7 @@ struct DetectorResult {
   ShellTrend density;            ///< the same test on E_density (clusters)
   std::optional<double> vortex_onset_cpp;   ///< = transverse.onset_cpp when unstable
   std::optional<double> cluster_onset_cpp;  ///< = density.onset_cpp when the density modes grow
-  bool clusters() const { return density.dominates && (density.growing || density.saturated); }
+  bool clusters() const { return density.unstable(); }
 };
 
 /// Judge one run. Records must be in increasing cpp and carry one entry per shell of the series.

@@ -48,6 +48,7 @@ struct AnalysisSettings {
   double window_cpp = 50;        ///< detector: growth window at the end of the run
   int low_n2 = 1;                ///< detector: shells with |n|^2 <= low_n2 are "the lowest" (1: k = 2pi/L; 4: up to 4pi/L)
   double growth_sigma = 3.0;     ///< detector: the fitted slope of ln E over the window must exceed this many standard errors
+  double level = 20.0;           ///< detector: a window mean of the lowest shells' E (uncorrelated gas: 1) this high is unstable
 };
 
 struct OutputSettings {

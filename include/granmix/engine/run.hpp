@@ -99,6 +99,10 @@ struct ReplicateSummary {
   int unstable = 0;   ///< replicates the vortex detector judged unstable
   int judged = 0;     ///< replicates with a verdict (stable or unstable)
   double earliest_onset_cpp = std::numeric_limits<double>::quiet_NaN();
+  double earliest_cluster_onset_cpp = std::numeric_limits<double>::quiet_NaN();
+  /// The replicate whose verdict is the ensemble's: the first unstable one, else the first judged,
+  /// else the first (its detector reason is the ensemble's vortex_reason).
+  int witness = 0;
 };
 
 struct ReplicateResult {
