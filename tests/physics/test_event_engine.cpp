@@ -256,6 +256,28 @@ TEST(EventEngine, MomentumConservedAndNoOverlapBinaryRatio3) {
   EXPECT_LT(o.lnT_unscaled, -5.0);  // cooled by ~ exp(-50 * 0.12) unscaled
 }
 
+// The engine's smallest gap (over the pairs of its cell stencils, each pair once) equals the
+// brute-force smallest gap over all pairs of the snapshot, at 40 times of a run: size ratio 3 (two
+// cell ranges) and equal sizes, phi = 0.3. Tolerance 1e-12 sigma: the snapshot's positions are
+// advanced and wrapped separately (round-off ~1e-15 of L ~ 10 sigma), far below any gap a missed
+// pair would leave (the smallest gap at a random time is a pair about to collide, ~1e-3 sigma).
+TEST(EventEngine, SmallestGapEqualsBruteForce) {
+  for (const double ratio : {3.0, 1.0}) {
+    auto sc = scene_for(Mixture::binary(0.5, 2.0, ratio, 0.3, 0.9, 0.9, 0.9));
+    const BoxCount box = granmix::core::box_for_count(sc.mixture, 400);
+    EventEngine e(sc, box, 4);
+    ASSERT_GT(e.cells_per_side(), 0);
+    double smallest = 1e300;
+    for (int k = 1; k <= 40; ++k) {
+      e.advance_to_cpp(0.37 * k);
+      const double brute = min_gap_over_sigma_brute(e.snapshot());
+      EXPECT_NEAR(e.min_gap_over_sigma(), brute, 1e-12) << "ratio " << ratio << ", record " << k;
+      smallest = std::min(smallest, brute);
+    }
+    EXPECT_GE(smallest, -kOverlapTol);
+  }
+}
+
 namespace {
 void elastic_energy(std::uint64_t collisions) {
   // Elastic binary at phi = 0.2: energy to 1e-10 relative (round-off per collision ~1e-16,
