@@ -3,7 +3,9 @@
 # sizes around the theory's L_vortex, one `granmix run` per point, and a table of the verdicts.
 #   bash scripts/bracket.sh [SCENE] [CPP] [REPLICATES] [POINTS] [OUT_DIR] [-- extra granmix args]
 # defaults: scenes/default.toml, 400 cpp, 24 replicates, "0.6 0.8 0.9 1.0 1.25 1.6 2.0 3.0",
-# out/bracket. Each point writes OUT_DIR/L<point>.json and .h5; the table is printed at the end.
+# out/bracket. Each point writes OUT_DIR/L<point>.json and .h5; the table is printed at the end
+# (clusters: the replicates with a cluster_onset_cpp). Replicates run on all cores unless the
+# extra arguments say otherwise (-- --threads 1).
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 scene="${1:-$ROOT/scenes/default.toml}"
@@ -26,15 +28,16 @@ done
 import json, sys, math
 import h5py
 out, points = sys.argv[1], sys.argv[2:]
-print("| L/L_vortex | N | replicates | unstable / judged | onset cpp: earliest, median |")
-print("|---|---|---|---|---|")
+print("| L/L_vortex | N | replicates | unstable / judged | onset cpp: earliest, median | clusters |")
+print("|---|---|---|---|---|---|")
 for L in points:
     j = json.load(open(f"{out}/L{L}.json"))
     with h5py.File(f"{out}/L{L}.h5", "r") as h:
         v = h["granmix/replicates/vortex_unstable"][()]
         on = sorted(o for o, u in zip(h["granmix/replicates/vortex_onset_cpp"][()], v) if u == 1)
+        clusters = sum(1 for c in h["granmix/replicates/cluster_onset_cpp"][()] if not math.isnan(c))
     med = (on[len(on) // 2] if len(on) % 2 else 0.5 * (on[len(on) // 2 - 1] + on[len(on) // 2])) if on else None
     f = lambda x: "–" if x is None else f"{x:.0f}"
     print(f"| {L} | {j['N']} | {j['replicates']} | {j['unstable_replicates']} / {j['judged_replicates']} | "
-          f"{f(on[0] if on else None)}, {f(med)} |")
+          f"{f(on[0] if on else None)}, {f(med)} | {clusters} |")
 PY

@@ -54,8 +54,10 @@ using Getter = const std::vector<double>& (*)(const ModeRecord&);
 const std::vector<double>& get_perp(const ModeRecord& r) { return r.E_perp; }
 const std::vector<double>& get_density(const ModeRecord& r) { return r.E_density; }
 
+/// `vortex`: the transverse test, with the level and the growth beyond the history (calibrated on the
+/// transverse spectra); the density test (clusters) is dominance with growth alone.
 ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t first, std::size_t win_first,
-                 Getter get) {
+                 Getter get, bool vortex) {
   const std::size_t ns = s.shells.size();
   auto low_of = [&](const std::vector<double>& e) {
     double v = 0;
@@ -137,7 +139,20 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
     t.peak_window_mean = std::max(t.peak_window_mean, m);
     if (!level_first && m >= ds.level) level_first = win_first;
   }
-  t.above_level = t.peak_window_mean >= ds.level;
+  t.above_level = vortex && t.peak_window_mean >= ds.level;
+  // growth beyond the run's own history: the final window's mean against the mean from skip_cpp to it
+  if (win_first >= first + static_cast<std::size_t>(ds.min_records)) {
+    std::vector<double> hist(ns, 0.0);
+    for (std::size_t r = first; r < win_first; ++r) {
+      const auto& e = get(s.records[r]);
+      for (std::size_t i = 0; i < ns; ++i) hist[i] += e[i];
+    }
+    const double late = low_of(mean) / static_cast<double>(R - win_first);
+    const double early = low_of(hist) / static_cast<double>(win_first - first);
+    t.growth_over_history = early > 0 ? late / early : std::numeric_limits<double>::infinity();
+    t.beyond_history = t.growth_over_history >= ds.dominance;
+  }
+  if (!vortex) t.beyond_history = true;  // not a condition of the density test
   if (t.unstable()) {
     // The window that judged the run, [jb, je): the final one for dominance, the first at the level
     // when that is earlier. The onset is the first record of it where the instantaneous criterion
@@ -148,7 +163,7 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
       return lo >= ds.dominance * high_of(e) || lo >= ds.level;
     };
     std::size_t jb = R, je = R;
-    if (t.dominates && (t.growing || t.saturated)) jb = win_first;
+    if (t.by_dominance()) jb = win_first;
     if (level_first && *level_first < jb) {
       jb = *level_first;
       je = level_end;
@@ -239,18 +254,19 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
     res.reason = why.str();
     return res;
   }
-  res.transverse = trend(s, ds, first, win, get_perp);
-  res.density = trend(s, ds, first, win, get_density);
+  res.transverse = trend(s, ds, first, win, get_perp, true);
+  res.density = trend(s, ds, first, win, get_density, false);
   const auto& t = res.transverse;
   if (t.unstable()) {
     res.verdict = Verdict::unstable;
     res.vortex_onset_cpp = t.onset_cpp;
-    if (t.dominates && (t.growing || t.saturated)) {
+    if (t.by_dominance()) {
       why << "unstable: lowest shell dominates by " << t.dominance_ratio << " >= " << ds.dominance;
       if (t.growing)
         why << " and grows at " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp";
       else
         why << " and has grown by " << t.growth_since_skip << " since the transient (saturated vortex)";
+      why << ", " << t.growth_over_history << " times its mean since skip_cpp";
       if (t.above_level) why << "; its window mean reached " << t.peak_window_mean << " >= level " << ds.level;
     } else {
       why << "unstable: the lowest shell's window mean reached " << t.peak_window_mean << " >= level " << ds.level
@@ -261,7 +277,12 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
     why << "stable: dominance " << t.dominance_ratio << (t.dominates ? " >= " : " < ") << ds.dominance
         << ", growth " << t.slope_per_cpp << " +- " << t.slope_error << " per cpp"
         << (t.growing ? " (significant)" : " (not significant)");
-    if (t.dominates) why << "; dominant but neither growing nor grown since the transient (steady plateau)";
+    if (t.dominates && !(t.growing || t.saturated))
+      why << "; dominant but neither growing nor grown since the transient (steady plateau)";
+    else if (t.dominates)
+      why << "; dominant and " << (t.growing ? "rising" : "risen") << " in the window, but only "
+          << t.growth_over_history << " times its mean since skip_cpp (< " << ds.dominance
+          << "): a fluctuation of a steady plateau";
     why << "; largest window mean " << t.peak_window_mean << " < level " << ds.level;
   }
   if (res.clusters()) {

@@ -41,7 +41,8 @@ std::string fmt(double v, int digits = 6) {
 /// A value as an error message names it: every digit, and nan, inf or -inf as such (fmt() writes
 /// "-" for a missing table entry, which read as "mass[24] = - differs from the mass -").
 std::string val(double v) {
-  return core::format_number(v, 17);  // nan, inf and -inf print as such
+  if (std::isnan(v)) return "nan";  // the stream writes "-nan" for a NaN with its sign bit set
+  return core::format_number(v, 17);  // inf and -inf print as such
 }
 
 /// Kokkos is started only for the soft engine, with the --kokkos-* flags of the command line.
@@ -496,7 +497,9 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
                 << " at L/L_vortex = " << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << ")\n";
       const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];
       if (witness.detector)
-        std::cout << "  " << (R == 1 ? std::string("verdict") : "replicate " + std::to_string(S.witness)) << ": "
+        std::cout << "  " << (R == 1 ? std::string("verdict")
+                                     : "replicate " + std::to_string(S.witness) + " (seed " + std::to_string(witness.seed) + ")")
+                  << ": "
                   << witness.detector->reason << "\n";
     }
     if (soft)

@@ -270,8 +270,19 @@ TEST(EventEngine, SmallestGapEqualsBruteForce) {
     double smallest = 1e300;
     for (int k = 1; k <= 40; ++k) {
       e.advance_to_cpp(0.37 * k);
-      const double brute = min_gap_over_sigma_brute(e.snapshot());
+      const auto s = e.snapshot();
+      const double brute = min_gap_over_sigma_brute(s);
       EXPECT_NEAR(e.min_gap_over_sigma(), brute, 1e-12) << "ratio " << ratio << ", record " << k;
+      // the absolute gap (what every sample records), brute force over all pairs likewise
+      double abs_gap = 1e300;
+      for (std::size_t i = 0; i < s.size(); ++i)
+        for (std::size_t j = i + 1; j < s.size(); ++j) {
+          auto mi = [&](double d) { return d - s.L * std::nearbyint(d / s.L); };
+          const double dx = mi(s.x[i] - s.x[j]), dy = mi(s.y[i] - s.y[j]), dz = mi(s.z[i] - s.z[j]);
+          abs_gap = std::min(abs_gap, std::sqrt(dx * dx + dy * dy + dz * dz) -
+                                          0.5 * (s.diameter[s.species[i]] + s.diameter[s.species[j]]));
+        }
+      EXPECT_NEAR(e.min_gap(), abs_gap, 1e-12) << "ratio " << ratio << ", record " << k;
       smallest = std::min(smallest, brute);
     }
     EXPECT_GE(smallest, -kOverlapTol);

@@ -110,19 +110,36 @@ TEST(AnalysisDetector, LowestShellFarAboveTheLevelIsUnstableThoughTheSecondGrows
 TEST(AnalysisDetector, EveryUnstableVerdictHasAnOnset) {
   // A helper's probe: runs judged unstable on the final window's mean, whose last record dipped below
   // dominance by 3 (ratio 2.4), had no onset (NaN), since the onset needed dominance at every later
-  // record. Shell 1 grows from 60 cpp to a plateau of 12 (below the level), dominating flat higher
-  // shells, and its last record is pulled down to 2: the window's mean still dominates.
+  // record. Shell 1 grows from 230 cpp to a plateau of 12 (below the level, from 270 cpp on),
+  // dominating flat higher shells, and its last record is pulled down to 2: the window's mean still
+  // dominates, and is ~8 times the shell's mean before the window.
   auto perp = [](int i, double c) {
     if (i != 0) return 1.0;
     if (c > 299.5) return 2.0;
-    return std::min(12.0, 1.0 + std::exp(0.08 * (c - 60)));
+    return std::min(12.0, 1.0 + std::exp(0.06 * (c - 230)));
   };
   const auto r = ga::detect_vortex(series(300, perp, flat, 0.05, 8), ga::DetectorSettings{});
   ASSERT_EQ(r.verdict, ga::Verdict::unstable) << r.reason;
-  EXPECT_TRUE(r.transverse.saturated);
+  EXPECT_TRUE(r.transverse.beyond_history);
   ASSERT_TRUE(r.vortex_onset_cpp.has_value());
-  // dominance by 3 from 60 + ln 2 / 0.08 = 68.7 cpp (noise 5 %: 0.6 cpp per standard deviation)
-  EXPECT_NEAR(*r.vortex_onset_cpp, 60 + std::log(2.0) / 0.08, 3.0);
+  // dominance by 3 from 230 + ln 2 / 0.06 = 241.6 cpp (noise 5 %: 0.8 cpp per standard deviation)
+  EXPECT_NEAR(*r.vortex_onset_cpp, 230 + std::log(2.0) / 0.06, 3.0);
+}
+
+TEST(AnalysisDetector, RisingFluctuationOfASteadyPlateauIsStable) {
+  // Near L_vortex a stable plateau dominates shell 2 by ~3 and drifts slowly: a helper's probe found
+  // replicates at 0.9 L_vortex judged unstable on a 50-cpp slope that passed 3 standard errors by
+  // chance. Here shell 1 is 5 exp(0.5 sin(2 pi t / 150)), a plateau breathing with a period of 150
+  // cpp, rising through the final window [250, 300] (phase 240 to 360 degrees: slope of ln E 0.0087
+  // per cpp, ~20 standard errors at 5 % noise), mean there ~4 over flat higher shells (dominance 4).
+  // The slope rule alone called it unstable; its final window is 0.8 of its mean since skip_cpp.
+  auto perp = [](int i, double c) { return i == 0 ? 5.0 * std::exp(0.5 * std::sin(2 * M_PI * c / 150)) : 1.0; };
+  const auto r = ga::detect_vortex(series(300, perp, flat, 0.05, 9), ga::DetectorSettings{});
+  EXPECT_TRUE(r.transverse.dominates);
+  EXPECT_TRUE(r.transverse.growing);
+  EXPECT_LT(r.transverse.growth_over_history, 1.0);
+  EXPECT_EQ(r.verdict, ga::Verdict::stable) << r.reason;
+  EXPECT_NE(r.reason.find("a fluctuation of a steady plateau"), std::string::npos) << r.reason;
 }
 
 TEST(AnalysisDetector, VortexThatGrewAndSaturatedIsUnstable) {

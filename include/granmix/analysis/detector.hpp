@@ -10,10 +10,20 @@
 ///  * growth: the least-squares slope of ln E_low against cpp over the window is positive by more than
 ///    growth_sigma standard errors; the standard error is inflated by sqrt((1 + rho)/(1 - rho)), rho the lag-1
 ///    autocorrelation of the residuals, because successive records are correlated.
-/// Unstable when both hold. Also unstable ("saturated vortex") when dominance holds, the slope is not
+/// Unstable when both hold and the lowest shell has also grown beyond its own history: its final-window
+/// mean is at least F x its mean over the run from skip_cpp to the window (which needs min_records
+/// records there). Also unstable ("saturated vortex") when dominance and that growth hold, the slope is not
 /// significant, but the lowest shell has grown by at least F between the first window after skip_cpp and the
 /// final window: a vortex that grew and saturated within the run is not a stable state (methods.md §3.4:
 /// stable means a monotone, saturated spectrum), whereas an enhanced but steady plateau never grew.
+/// The growth beyond the history is there because near L_vortex a stable plateau's dominance over shell 2,
+/// about (1 - x^2/2)/(1 - x^2) at x = L/L_vortex, is 3 from x = 0.894 on, and its fluctuations last longer
+/// than the window (the relaxation time of shell 1 grows as 1/(1 - x^2)), so a 50-cpp slope passes 3
+/// standard errors by chance: a helper's probe, 2026-12-22, found 2-4 of 24 replicates judged unstable at
+/// 0.9 L_vortex (phi = 0.1, alpha = 0.9, 400 and 2000 cpp; x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = 3, 400 cpp),
+/// onsets in the last 75 cpp of the run. With the history test none of those 1500 runs' 0.9 L_vortex
+/// replicates (120) is unstable, and every replicate at 1.1 L_vortex and above still is (README, "Vortex
+/// detector").
 /// Also unstable ("vortex above the level") when the mean of E_low over some window of window_cpp after
 /// skip_cpp reaches `level` (default 20, in units of an uncorrelated gas), whatever the higher shells do:
 /// above sqrt(2) L_vortex the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F
@@ -21,16 +31,20 @@
 /// replicates whose shell 1 held 190-1100 times the uncorrelated level were judged stable, dominance
 /// 1.2-2.8). A stable HCS holds the lowest shell at a plateau of about 1/(1 - (L/L_vortex)^2) (measured,
 /// README "Vortex detector": no window mean above 7.2 in 96 runs of 400 cpp at 0.8 and 0.9 L_vortex,
-/// 12.1 in those judged stable at L_vortex), so a stable box reaches 20 only within ~3 % of L_vortex
-/// (1 / (1 - 0.975^2) = 20), where 400 cpp cannot bracket anyway.
+/// 12.1 in those judged stable at L_vortex; the largest window mean of a run ran ~1.4 x the mean plateau),
+/// so a stable box reaches 20 only within ~4 % of L_vortex (a plateau of 20 / 1.4 = 14 at 0.965
+/// L_vortex), where 400 cpp cannot bracket anyway. The level is calibrated for window_cpp = 50 and
+/// low_n2 = 1: a shorter window or more lowest shells raise the largest window mean of a stable run.
 /// Stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp or the window holds
 /// fewer than min_records records.
-/// vortex_onset_cpp, reported whenever the verdict is unstable: the first record time (>= skip_cpp) from
-/// which E_low(t) >= F E_high(t) or E_low(t) >= level holds at every record up to the window that judged
-/// the run (the final window, or the first window whose mean reached the level), and that window's start
-/// when the record before it fails (its mean, not each record in it, judged the run). skip_cpp itself means
-/// the criterion held from the first record judged. The same test on E_density reports density growth
-/// (clusters) and cluster_onset_cpp.
+/// vortex_onset_cpp, reported whenever the verdict is unstable: in the window that judged the run (the
+/// final window, or the first window whose mean reached the level when that is earlier) the first record
+/// where E_low(t) >= F E_high(t) or E_low(t) >= level holds (the window's first record when none does: its
+/// mean, not each record, judged the run), taken back over every earlier record where it holds without a
+/// break. An onset at the first record judged (the first at or after skip_cpp) means the criterion held
+/// from there on. The dominance test
+/// with growth (growing or saturated, without the history test and the level, which are calibrated on
+/// the transverse spectra only) on E_density reports density growth (clusters) and cluster_onset_cpp.
 ///
 /// Defaults (Scene: analysis.dominance = 3, window_cpp = 50, low_n2 = 1, growth_sigma = 3, level = 20;
 /// run.skip_cpp = 20).
@@ -80,11 +94,17 @@ struct ShellTrend {
   /// run is too short for two separate windows.
   double growth_since_skip = 0;
   bool saturated = false;           ///< dominates, not growing now, but grew by >= F since the transient
+  /// mean E_low over the final window / its mean from skip_cpp to the window (0 when fewer than
+  /// min_records records lie there)
+  double growth_over_history = 0;
+  bool beyond_history = false;      ///< growth_over_history >= F (always true for the density test)
   /// the largest mean of E_low over a window of window_cpp after skip_cpp (min_records records or more)
   double peak_window_mean = 0;
-  bool above_level = false;         ///< peak_window_mean >= level
+  bool above_level = false;         ///< peak_window_mean >= level (transverse test only)
   std::optional<double> onset_cpp;  ///< first time of persistent dominance or level, when unstable()
-  bool unstable() const { return (dominates && (growing || saturated)) || above_level; }
+  /// the dominance route (dominates, growing or saturated, grown beyond its history) or the level
+  bool by_dominance() const { return dominates && (growing || saturated) && beyond_history; }
+  bool unstable() const { return by_dominance() || above_level; }
 };
 
 struct DetectorResult {

@@ -1,8 +1,9 @@
 #pragma once
 /// \file format.hpp
 /// Numbers as messages and tables print them: the stream's general format (%g) with a given
-/// number of significant digits, so 0.1 prints as "0.1" and 1e-300 as "1e-300", and nan, inf and
-/// -inf as such. Every module's error messages and text output format numbers through it.
+/// number of significant digits, so 0.1 prints as "0.1" and 1e-300 as "1e-300", inf and -inf as
+/// such, and a NaN as "nan" or "-nan" (its sign bit). The modules' messages and tables use it, except
+/// where a format of its own is needed (TOML floats in io/scene.cpp, JSON's every digit).
 #include <iomanip>
 #include <sstream>
 #include <string>
