@@ -21,9 +21,8 @@
 /// than the window (the relaxation time of shell 1 grows as 1/(1 - x^2)), so a 50-cpp slope passes 3
 /// standard errors by chance: a helper's probe, 2026-12-22, found 2-4 of 24 replicates judged unstable at
 /// 0.9 L_vortex (phi = 0.1, alpha = 0.9, 400 and 2000 cpp; x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = 3, 400 cpp),
-/// onsets in the last 75 cpp of the run. With the history test none of those 1500 runs' 0.9 L_vortex
-/// replicates (120) is unstable, and every replicate at 1.1 L_vortex and above still is (README, "Vortex
-/// detector").
+/// onsets in the last 75 cpp of the run. With the history test the same runs give 0 of 24 at 0.9
+/// L_vortex in all three, and 24 of 24 at 1.1 L_vortex in both mixtures (README, "Vortex detector").
 /// Also unstable ("vortex above the level") when the mean of E_low over some window of window_cpp after
 /// skip_cpp reaches `level` (default 20, in units of an uncorrelated gas), whatever the higher shells do:
 /// above sqrt(2) L_vortex the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F
