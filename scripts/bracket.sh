@@ -2,7 +2,7 @@
 # The paper's bracket of L_vortex (README, "Vortex detector"): replicate ensembles of a scene at box
 # sizes around the theory's L_vortex, one `granmix run` per point, and a table of the verdicts.
 #   bash scripts/bracket.sh [SCENE] [CPP] [REPLICATES] [POINTS] [OUT_DIR] [-- extra granmix args]
-# defaults: scenes/default.toml, 400 cpp, 24 replicates, "0.6 0.8 0.9 1.0 1.25 1.6 2.0 3.0",
+# defaults: scenes/default.toml, 400 cpp, 24 replicates, "0.6 0.8 0.9 1.0 1.1 1.25 1.6 2.0 3.0",
 # out/bracket. Each point writes OUT_DIR/L<point>.json and .h5; the table is printed at the end
 # (clusters: the replicates with a cluster_onset_cpp). Replicates run on all cores unless the
 # extra arguments say otherwise (-- --threads 1).
@@ -11,7 +11,7 @@ ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 scene="${1:-$ROOT/scenes/default.toml}"
 cpp="${2:-400}"
 reps="${3:-24}"
-points="${4:-0.6 0.8 0.9 1.0 1.25 1.6 2.0 3.0}"
+points="${4:-0.6 0.8 0.9 1.0 1.1 1.25 1.6 2.0 3.0}"
 out="${5:-$ROOT/out/bracket}"
 shift $(( $# < 5 ? $# : 5 ))
 [ "${1:-}" = "--" ] && shift
