@@ -160,7 +160,7 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
     // every earlier record where the criterion holds without a break.
     auto holds = [&](const std::vector<double>& e) {
       const double lo = low_of(e);
-      return lo >= ds.dominance * high_of(e) || lo >= ds.level;
+      return lo >= ds.dominance * high_of(e) || (vortex && lo >= ds.level);
     };
     std::size_t jb = R, je = R;
     if (t.by_dominance()) jb = win_first;
@@ -279,10 +279,13 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
         << (t.growing ? " (significant)" : " (not significant)");
     if (t.dominates && !(t.growing || t.saturated))
       why << "; dominant but neither growing nor grown since the transient (steady plateau)";
+    else if (t.dominates && t.growth_over_history == 0)
+      why << "; dominant and " << (t.growing ? "rising" : "risen")
+          << ", but too few records before the window for the history test (need " << ds.min_records << ")";
     else if (t.dominates)
       why << "; dominant and " << (t.growing ? "rising" : "risen") << " in the window, but only "
           << t.growth_over_history << " times its mean since skip_cpp (< " << ds.dominance
-          << "): a fluctuation of a steady plateau";
+          << "): a steady plateau, or a vortex that saturated below the level";
     why << "; largest window mean " << t.peak_window_mean << " < level " << ds.level;
   }
   if (res.clusters()) {

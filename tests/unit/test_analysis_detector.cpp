@@ -139,7 +139,7 @@ TEST(AnalysisDetector, RisingFluctuationOfASteadyPlateauIsStable) {
   EXPECT_TRUE(r.transverse.growing);
   EXPECT_LT(r.transverse.growth_over_history, 1.0);
   EXPECT_EQ(r.verdict, ga::Verdict::stable) << r.reason;
-  EXPECT_NE(r.reason.find("a fluctuation of a steady plateau"), std::string::npos) << r.reason;
+  EXPECT_NE(r.reason.find("a steady plateau, or a vortex that saturated below the level"), std::string::npos) << r.reason;
 }
 
 TEST(AnalysisDetector, VortexThatGrewAndSaturatedIsUnstable) {

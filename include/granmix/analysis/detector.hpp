@@ -14,26 +14,25 @@
 /// mean is at least F x its mean over the run from skip_cpp to the window (which needs min_records
 /// records there). Also unstable ("saturated vortex") when dominance and that growth hold, the slope is not
 /// significant, but the lowest shell has grown by at least F between the first window after skip_cpp and the
-/// final window: a vortex that grew and saturated within the run is not a stable state (methods.md §3.4:
-/// stable means a monotone, saturated spectrum), whereas an enhanced but steady plateau never grew.
-/// The growth beyond the history is there because near L_vortex a stable plateau's dominance over shell 2,
-/// about (1 - x^2/2)/(1 - x^2) at x = L/L_vortex, is 3 from x = 0.894 on, and its fluctuations last longer
-/// than the window (the relaxation time of shell 1 grows as 1/(1 - x^2)), so a 50-cpp slope passes 3
-/// standard errors by chance: a helper's probe, 2026-12-22, found 2-4 of 24 replicates judged unstable at
-/// 0.9 L_vortex (phi = 0.1, alpha = 0.9, 400 and 2000 cpp; x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = 3, 400 cpp),
-/// onsets in the last 75 cpp of the run. With the history test the same runs give 0 of 24 at 0.9
-/// L_vortex in all three, and 24 of 24 at 1.1 L_vortex in both mixtures (README, "Vortex detector").
+/// final window. The growth beyond the history is there because near L_vortex a stable plateau dominates
+/// shell 2 and drifts slower than the window (the relaxation time of shell 1 grows as 1/(1 - x^2),
+/// x = L/L_vortex), so a 50-cpp slope passes 3 standard errors by chance: a helper's probe, 2026-12-22,
+/// found 2-4 of 24 replicates judged unstable at 0.9 L_vortex (phi = 0.1, alpha = 0.9, 400 and 2000 cpp;
+/// x1 = 0.5, m1/m2 = 2, sigma1/sigma2 = 3, 400 cpp), dominance 3.03-5.4, onsets in the last 75 cpp of the
+/// run. With the history test the same runs give 0 of 24 at 0.9 L_vortex in all three, and 24 of 24 at
+/// 1.1 L_vortex in both mixtures (README, "Vortex detector"). A vortex that grows early in the run lifts
+/// its own history mean, so this route judges a vortex whose growth comes late; the level below judges
+/// the others (in the README's runs it decided every unstable verdict).
 /// Also unstable ("vortex above the level") when the mean of E_low over some window of window_cpp after
 /// skip_cpp reaches `level` (default 20, in units of an uncorrelated gas), whatever the higher shells do:
 /// above sqrt(2) L_vortex the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F
 /// over it stops telling a vortex from noise (a helper's probe, 2026-12-22: at 2 and 3 L_vortex
 /// replicates whose shell 1 held 190-1100 times the uncorrelated level were judged stable, dominance
-/// 1.2-2.8). A stable HCS holds the lowest shell at a plateau of about 1/(1 - (L/L_vortex)^2) (measured,
-/// README "Vortex detector": no window mean above 7.2 in 96 runs of 400 cpp at 0.8 and 0.9 L_vortex,
-/// 12.1 in those judged stable at L_vortex; the largest window mean of a run ran ~1.4 x the mean plateau),
-/// so a stable box reaches 20 only within ~4 % of L_vortex (a plateau of 20 / 1.4 = 14 at 0.965
-/// L_vortex), where 400 cpp cannot bracket anyway. The level is calibrated for window_cpp = 50 and
-/// low_n2 = 1: a shorter window or more lowest shells raise the largest window mean of a stable run.
+/// 1.2-2.8). A stable box holds the lowest shell at a plateau that rises with L: measured (README "Vortex
+/// detector", both engines) final-window means of ~2.5 at 0.8 L_vortex, ~3.6 at 0.9 and ~5.8 at 1.0 (the
+/// linear-theory form 1/(1 - x^2) gives 2.8, 5.3 and a divergence), no window mean above 7.2 at 0.8-0.9
+/// L_vortex and 12.8 at 1.0, so the level 20 sits 1.6 x above the largest window mean seen at L_vortex. The level is calibrated for window_cpp = 50 and low_n2 = 1: a shorter
+/// window or more lowest shells raise the largest window mean of a stable run.
 /// Stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp or the window holds
 /// fewer than min_records records.
 /// vortex_onset_cpp, reported whenever the verdict is unstable: in the window that judged the run (the
@@ -48,9 +47,10 @@
 /// Defaults (Scene: analysis.dominance = 3, window_cpp = 50, low_n2 = 1, growth_sigma = 3, level = 20;
 /// run.skip_cpp = 20).
 /// Reasoning on the monodisperse cases: shell 1 averages 3 vectors x 2 polarisations, so a single record of a
-/// stable gas fluctuates like a Gamma(6) variable (relative rms 0.41) and a stable HCS near threshold shows
-/// an enhanced but steady plateau; mean-over-window dominance by 3 is therefore not reached by noise, and the
-/// growth test rejects an enhanced but saturated plateau. Near threshold the amplitude grows by
+/// stable gas fluctuates like a Gamma(6) variable (relative rms 0.41) and a stable HCS shows an enhanced but
+/// steady plateau; far from threshold mean-over-window dominance by 3 is therefore not reached by noise
+/// (near it, it is: see the history test above), and the growth tests reject an enhanced but steady
+/// plateau. Near threshold the amplitude grows by
 /// (1 - alpha^2)/6 (1 - (k/k_c)^2) per cpp (methods.md §2), i.e. ln E by twice that: at alpha = 0.8,
 /// L = 1.25 L_c, about 0.043 per cpp, 2.2 e-folds of E over the 50 cpp window, far above the noise of a
 /// slope over ~50 correlated records. Engine-based calibration (a run above L_vortex unstable, one at
