@@ -105,41 +105,11 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
       t.saturated = t.dominates && !t.growing && t.growth_since_skip >= ds.dominance;
     }
   }
-  // Windows of window_cpp starting at each record after skip_cpp that fit in the run: the largest mean
-  // of E_low (per shell, the largest of the lowest shells, as the dominance test takes it) and the
-  // first window whose mean reaches the level.
-  std::optional<std::size_t> level_first;
-  std::size_t level_end = R;  // one past the last record of that window
-  {
-    const double end = s.records.back().cpp;
-    std::vector<double> sum(ns, 0.0);
-    std::size_t hi = first;  // the window of record lo holds the records [lo, hi)
-    for (std::size_t lo = first; lo < R; ++lo) {
-      const double t_end = s.records[lo].cpp + ds.window_cpp;
-      if (t_end > end + 1e-9 * std::max(1.0, end)) break;
-      for (; hi < R && s.records[hi].cpp <= t_end + 1e-9 * std::max(1.0, t_end); ++hi) {
-        const auto& e = get(s.records[hi]);
-        for (std::size_t i = 0; i < ns; ++i) sum[i] += e[i];
-      }
-      const auto n = static_cast<double>(hi - lo);
-      if (hi - lo >= static_cast<std::size_t>(ds.min_records)) {
-        const double m = low_of(sum) / n;
-        t.peak_window_mean = std::max(t.peak_window_mean, m);
-        if (!level_first && m >= ds.level) {
-          level_first = lo;
-          level_end = hi;
-        }
-      }
-      const auto& e = get(s.records[lo]);
-      for (std::size_t i = 0; i < ns; ++i) sum[i] -= e[i];
-    }
-    // the final window (records from win_first to the end), which need not start at a record of a
-    // full window above
-    const double m = low_of(mean) / static_cast<double>(R - win_first);
-    t.peak_window_mean = std::max(t.peak_window_mean, m);
-    if (!level_first && m >= ds.level) level_first = win_first;
-  }
-  t.above_level = vortex && t.peak_window_mean >= ds.level;
+  // The level, on the final window as the dominance (a window anywhere in the run made the verdict
+  // of a steady plateau near the level depend on the run's length: the default scene at 1.1 L_vortex,
+  // a plateau of ~12, gave 2 of 24 unstable in 400 cpp and 17 of 24 in 3000; the final window 1 and 0).
+  t.window_mean = low_of(mean) / static_cast<double>(R - win_first);
+  t.above_level = vortex && t.window_mean >= ds.level;
   // growth beyond the run's own history: the final window's mean against the mean from skip_cpp to it
   if (win_first >= first + static_cast<std::size_t>(ds.min_records)) {
     std::vector<double> hist(ns, 0.0);
@@ -154,23 +124,16 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
   }
   if (!vortex) t.beyond_history = true;  // not a condition of the density test
   if (t.unstable()) {
-    // The window that judged the run, [jb, je): the final one for dominance, the first at the level
-    // when that is earlier. The onset is the first record of it where the instantaneous criterion
-    // holds (its start when none does: its mean, not each record, judged the run), taken back over
-    // every earlier record where the criterion holds without a break.
+    // The onset: the first record of the final window (which judged the run) where the instantaneous
+    // criterion holds (its start when none does: its mean, not each record, judged the run), taken
+    // back over every earlier record where the criterion holds without a break.
     auto holds = [&](const std::vector<double>& e) {
       const double lo = low_of(e);
       return lo >= ds.dominance * high_of(e) || (vortex && lo >= ds.level);
     };
-    std::size_t jb = R, je = R;
-    if (t.by_dominance()) jb = win_first;
-    if (level_first && *level_first < jb) {
-      jb = *level_first;
-      je = level_end;
-    }
-    std::size_t r = jb;
-    while (r < je && !holds(get(s.records[r]))) ++r;
-    if (r == je) r = jb;
+    std::size_t r = win_first;
+    while (r < R && !holds(get(s.records[r]))) ++r;
+    if (r == R) r = win_first;
     while (r > first && holds(get(s.records[r - 1]))) --r;
     t.onset_cpp = s.records[r].cpp;
   }
@@ -267,9 +230,9 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
       else
         why << " and has grown by " << t.growth_since_skip << " since the transient (saturated vortex)";
       why << ", " << t.growth_over_history << " times its mean since skip_cpp";
-      if (t.above_level) why << "; its window mean reached " << t.peak_window_mean << " >= level " << ds.level;
+      if (t.above_level) why << "; its window mean " << t.window_mean << " >= level " << ds.level;
     } else {
-      why << "unstable: the lowest shell's window mean reached " << t.peak_window_mean << " >= level " << ds.level
+      why << "unstable: the lowest shell's window mean " << t.window_mean << " >= level " << ds.level
           << " times an uncorrelated gas (dominance " << t.dominance_ratio << " over the higher shells, which grow too)";
     }
   } else {
@@ -286,7 +249,7 @@ DetectorResult detect_vortex(const ModeSeries& s, const DetectorSettings& ds) {
       why << "; dominant and " << (t.growing ? "rising" : "risen") << " in the window, but only "
           << t.growth_over_history << " times its mean since skip_cpp (< " << ds.dominance
           << "): a steady plateau, or a vortex that saturated below the level";
-    why << "; largest window mean " << t.peak_window_mean << " < level " << ds.level;
+    why << "; window mean " << t.window_mean << " < level " << ds.level;
   }
   if (res.clusters()) {
     res.cluster_onset_cpp = res.density.onset_cpp;

@@ -610,9 +610,9 @@ TEST(CliRun, ReplicateTableHoldsEachReplicate) {
 // An ensemble's verdict names a replicate that has it: vortex_reason is the first unstable
 // replicate's (before 2026-12-22 it was replicate 0's, "stable: ..." beside vortex_unstable = true,
 // a helper's probe), vortex_reason_replicate says which, and every unstable replicate has an onset
-// (one whose last record dipped below dominance by 3 had NaN). The paper's worst case (x1 = 0.1,
-// m1/m2 = 10, phi = 0.2, alpha = 0.7) at 1.3 L_vortex, 400 cpp, seeds 10 and 11 (replicates 9 and
-// 10 of a probe's 24 with seed 1, where 1 of 24 was unstable): seed 10 stable, 11 unstable. Event
+// (one whose last record dipped below dominance by 3 had NaN). The default scene at 1.1 L_vortex,
+// 400 cpp, seeds 15 and 16 (replicates 14 and 15 of the README's bracket with seed 1, where 1 of 24
+// is unstable): seed 15 stable, 16 unstable. Event
 // engine: the same trajectory every run; an engine or detector change that moves these seeds'
 // verdicts fails the first checks, and then two neighbouring seeds of different verdicts serve
 // (`granmix run S --set run.seed=1 --replicates 24 --out F.h5`, granmix/replicates/vortex_unstable).
@@ -622,22 +622,22 @@ TEST(CliRun, EnsembleVerdictNamesAnUnstableReplicate) {
   const std::string scene = write_scene("witness", R"(
 [mixture]
 x1 = 0.1
-mass_ratio = 10.0
+mass_ratio = 4.0
 phi = 0.2
-alpha = 0.7
+alpha = 0.8
 [box]
-L_over_L_vortex = 1.3
+L_over_L_vortex = 1.1
 [run]
 cpp = 400
-seed = 10
+seed = 15
 )");
   const auto r = run("run " + scene + " --json --quiet --replicates 2 --threads 1 --out " + h5);
   ASSERT_EQ(r.status, 0) << r.out;
   const auto unstable = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_unstable");
   const auto onset = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_onset_cpp");
   ASSERT_EQ(unstable.size(), 2u);
-  ASSERT_EQ(unstable[0], 0.0) << "seed 10 is no longer stable here: pick two other seeds (see above)";
-  ASSERT_EQ(unstable[1], 1.0) << "seed 11 is no longer unstable here: pick two other seeds (see above)";
+  ASSERT_EQ(unstable[0], 0.0) << "seed 15 is no longer stable here: pick two other seeds (see above)";
+  ASSERT_EQ(unstable[1], 1.0) << "seed 16 is no longer unstable here: pick two other seeds (see above)";
   EXPECT_NE(r.out.find("\"vortex_unstable\": true"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("\"vortex_reason\": \"unstable: "), std::string::npos) << r.out;
   EXPECT_EQ(number_of(r.out, "vortex_reason_replicate"), 1.0) << r.out;

@@ -75,9 +75,9 @@ TEST(AnalysisDetector, DominantSteadyPlateauIsStableAndNotSaturated) {
   EXPECT_FALSE(r.transverse.growing);
   EXPECT_FALSE(r.transverse.saturated);  // it never grew: a steady (if enhanced) plateau
   EXPECT_FALSE(r.transverse.above_level);
-  // the largest 50-cpp window mean of a plateau of 10 with 10 % noise per record: 10 within a few
-  // per cent (0.1 / sqrt(51) = 1.4 % per window; 2 % is the largest of ~230 windows)
-  EXPECT_NEAR(r.transverse.peak_window_mean, 10.0, 0.3);
+  // the final window's mean of a plateau of 10 with 10 % noise per record: 0.1 / sqrt(51) = 1.4 %
+  // per window, so 10 within 3 % (two standard errors)
+  EXPECT_NEAR(r.transverse.window_mean, 10.0, 0.3);
   EXPECT_NE(r.reason.find("steady plateau"), std::string::npos);
 }
 

@@ -23,20 +23,22 @@
 /// 1.1 L_vortex in both mixtures (README, "Vortex detector"). A vortex that grows early in the run lifts
 /// its own history mean, so this route judges a vortex whose growth comes late; the level below judges
 /// the others (in the README's runs it decided every unstable verdict).
-/// Also unstable ("vortex above the level") when the mean of E_low over some window of window_cpp after
-/// skip_cpp reaches `level` (default 20, in units of an uncorrelated gas), whatever the higher shells do:
-/// above sqrt(2) L_vortex the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F
-/// over it stops telling a vortex from noise (a helper's probe, 2026-12-22: at 2 and 3 L_vortex
-/// replicates whose shell 1 held 190-1100 times the uncorrelated level were judged stable, dominance
-/// 1.2-2.8). A stable box holds the lowest shell at a plateau that rises with L: measured (README "Vortex
-/// detector", both engines) final-window means of ~2.5 at 0.8 L_vortex, ~3.6 at 0.9 and ~5.8 at 1.0 (the
-/// linear-theory form 1/(1 - x^2) gives 2.8, 5.3 and a divergence), no window mean above 7.2 at 0.8-0.9
-/// L_vortex and 12.8 at 1.0, so the level 20 sits 1.6 x above the largest window mean seen at L_vortex. The level is calibrated for window_cpp = 50 and low_n2 = 1: a shorter
-/// window or more lowest shells raise the largest window mean of a stable run.
+/// Also unstable ("vortex above the level") when the mean of E_low over the final window reaches `level`
+/// (default 20, in units of an uncorrelated gas), whatever the higher shells do: above sqrt(2) L_vortex
+/// the shell n2 = 2 is itself unstable and grows beside shell 1, so dominance by F over it stops telling
+/// a vortex from noise (a helper's probe, 2026-12-22: at 2 and 3 L_vortex replicates whose shell 1 held
+/// 190-1100 times the uncorrelated level were judged stable, dominance 1.2-2.8). A stable box holds the
+/// lowest shell at a plateau that rises with L: measured (README "Vortex detector", both engines)
+/// means of ~2.5 at 0.8 L_vortex, ~3.6 at 0.9 and ~5.8 at 1.0 (the linear-theory form 1/(1 - x^2) gives
+/// 2.8, 5.3 and a divergence), and no window mean above 7.2 at 0.8-0.9 L_vortex or 12.8 at 1.0, so the
+/// level sits 1.6 x above the largest window mean seen at L_vortex. It is tested on the final window
+/// only, as dominance is: a window anywhere in the run made the verdict of a steady plateau depend on
+/// the run's length (the default scene at 1.1 L_vortex holds a steady ~12: 2 of 24 replicates reached
+/// the level in some window in 400 cpp, 17 of 24 in 3000). The level is calibrated for window_cpp = 50
+/// and low_n2 = 1: a shorter window or more lowest shells raise the window mean's spread.
 /// Stable otherwise; undetermined when the run is shorter than skip_cpp + window_cpp or the window holds
 /// fewer than min_records records.
-/// vortex_onset_cpp, reported whenever the verdict is unstable: in the window that judged the run (the
-/// final window, or the first window whose mean reached the level when that is earlier) the first record
+/// vortex_onset_cpp, reported whenever the verdict is unstable: the first record of the final window
 /// where E_low(t) >= F E_high(t) or E_low(t) >= level holds (the window's first record when none does: its
 /// mean, not each record, judged the run), taken back over every earlier record where it holds without a
 /// break. An onset at the first record judged (the first at or after skip_cpp) means the criterion held
@@ -97,9 +99,8 @@ struct ShellTrend {
   /// min_records records lie there)
   double growth_over_history = 0;
   bool beyond_history = false;      ///< growth_over_history >= F (always true for the density test)
-  /// the largest mean of E_low over a window of window_cpp after skip_cpp (min_records records or more)
-  double peak_window_mean = 0;
-  bool above_level = false;         ///< peak_window_mean >= level (transverse test only)
+  double window_mean = 0;           ///< mean E_low over the final window
+  bool above_level = false;         ///< window_mean >= level (transverse test only)
   std::optional<double> onset_cpp;  ///< first time of persistent dominance or level, when unstable()
   /// the dominance route (dominates, growing or saturated, grown beyond its history) or the level
   bool by_dominance() const { return dominates && (growing || saturated) && beyond_history; }
