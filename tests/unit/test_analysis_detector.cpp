@@ -107,6 +107,26 @@ TEST(AnalysisDetector, LowestShellFarAboveTheLevelIsUnstableThoughTheSecondGrows
   EXPECT_EQ(ga::detect_vortex(series(400, perp, flat, 0.1, 7), high).verdict, ga::Verdict::stable);
 }
 
+TEST(AnalysisDetector, TheLevelIsJudgedOnTheFinalWindow) {
+  // A steady plateau of 12 over flat higher shells (dominance 12, no growth) with a 60-cpp excursion
+  // to 30: in mid-run it is stable (judged on any window of the run, a plateau near the level was
+  // unstable in 2 of 24 replicates in 400 cpp and 17 of 24 in 3000: the verdict depended on the
+  // run's length), in the final window it is unstable by the level.
+  auto bump_at = [](double from) {
+    return [from](int i, double c) { return i != 0 ? 1.0 : (c >= from && c < from + 60 ? 30.0 : 12.0); };
+  };
+  const auto mid = ga::detect_vortex(series(400, bump_at(150), flat, 0.05, 10), ga::DetectorSettings{});
+  EXPECT_EQ(mid.verdict, ga::Verdict::stable) << mid.reason;
+  EXPECT_NEAR(mid.transverse.window_mean, 12.0, 0.5);  // 5 % noise: 0.05 x 12 / sqrt(51) = 0.08
+  const auto end = ga::detect_vortex(series(400, bump_at(345), flat, 0.05, 10), ga::DetectorSettings{});
+  EXPECT_EQ(end.verdict, ga::Verdict::unstable) << end.reason;
+  EXPECT_TRUE(end.transverse.above_level);
+  ASSERT_TRUE(end.vortex_onset_cpp.has_value());
+  // E >= 20 from 345 cpp; before it the plateau dominates the flat shells by 12 >= 3 at every record,
+  // so the criterion holds without a break from the first record judged, skip_cpp = 20
+  EXPECT_EQ(*end.vortex_onset_cpp, 20.0);
+}
+
 TEST(AnalysisDetector, EveryUnstableVerdictHasAnOnset) {
   // A helper's probe: runs judged unstable on the final window's mean, whose last record dipped below
   // dominance by 3 (ratio 2.4), had no onset (NaN), since the onset needed dominance at every later
