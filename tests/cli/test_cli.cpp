@@ -619,19 +619,9 @@ TEST(CliRun, ReplicateTableHoldsEachReplicate) {
 TEST(CliRun, EnsembleVerdictNamesAnUnstableReplicate) {
   const std::string h5 = std::string(GRANMIX_BINARY_DIR) + "/tests_cli_witness.h5";
   std::remove(h5.c_str());
-  const std::string scene = write_scene("witness", R"(
-[mixture]
-x1 = 0.1
-mass_ratio = 4.0
-phi = 0.2
-alpha = 0.8
-[box]
-L_over_L_vortex = 1.1
-[run]
-cpp = 400
-seed = 15
-)");
-  const auto r = run("run " + scene + " --json --quiet --replicates 2 --threads 1 --out " + h5);
+  // kScene is the default scene's mixture
+  const auto r = run("run " + write_scene("witness", kScene) + " --set box.L_over_L_vortex=1.1 --set run.cpp=400" +
+                     " --set run.seed=15 --json --quiet --replicates 2 --threads 1 --out " + h5);
   ASSERT_EQ(r.status, 0) << r.out;
   const auto unstable = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_unstable");
   const auto onset = granmix::io::h5_read_doubles(h5, "/granmix/replicates/vortex_onset_cpp");
