@@ -68,7 +68,7 @@ const std::vector<KeyInfo> kKeys = {
     {"analysis", "window_cpp", "float", "detector: growth window at the end of the run, (0, 1e9] cpp; default 50"},
     {"analysis", "low_n2", "integer", "detector: shells with |n|^2 <= low_n2 are the lowest (1: 2pi/L; 4: also 4pi/L), [1, 15]; default 1"},
     {"analysis", "growth_sigma", "float", "detector: standard errors by which the growth slope must exceed 0, > 0; default 3"},
-    {"analysis", "level", "float", "detector: mean E of the lowest shells over a window (uncorrelated gas: 1) that is unstable whatever the higher shells do, > 1; default 20"},
+    {"analysis", "level", "float", "detector: mean E of the lowest shells over the final window (uncorrelated gas: 1) that is unstable whatever the higher shells do, > 1; default 20"},
     {"output", "file", "string", "HDF5 output file (\"\" for none); default \"\""},
     {"output", "snapshots_every_cpp", "float", "particle snapshot interval, [0, 1e9] cpp (0: first and last only); default 0"},
 };
