@@ -110,19 +110,20 @@ ShellTrend trend(const ModeSeries& s, const DetectorSettings& ds, std::size_t fi
   // a plateau of ~12, gave 2 of 24 unstable in 400 cpp and 17 of 24 in 3000; the final window 1 and 0).
   t.window_mean = low_of(mean) / static_cast<double>(R - win_first);
   t.above_level = vortex && t.window_mean >= ds.level;
-  // growth beyond the run's own history: the final window's mean against the mean from skip_cpp to it
-  if (win_first >= first + static_cast<std::size_t>(ds.min_records)) {
+  // growth beyond the run's own history (the vortex test only): the final window's mean against the
+  // mean from skip_cpp to it
+  if (!vortex) {
+    t.beyond_history = true;
+  } else if (win_first >= first + static_cast<std::size_t>(ds.min_records)) {
     std::vector<double> hist(ns, 0.0);
     for (std::size_t r = first; r < win_first; ++r) {
       const auto& e = get(s.records[r]);
       for (std::size_t i = 0; i < ns; ++i) hist[i] += e[i];
     }
-    const double late = low_of(mean) / static_cast<double>(R - win_first);
     const double early = low_of(hist) / static_cast<double>(win_first - first);
-    t.growth_over_history = early > 0 ? late / early : std::numeric_limits<double>::infinity();
+    t.growth_over_history = early > 0 ? t.window_mean / early : std::numeric_limits<double>::infinity();
     t.beyond_history = t.growth_over_history >= ds.dominance;
   }
-  if (!vortex) t.beyond_history = true;  // not a condition of the density test
   if (t.unstable()) {
     // The onset: the first record of the final window (which judged the run) where the instantaneous
     // criterion holds (its start when none does: its mean, not each record, judged the run), taken

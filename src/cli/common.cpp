@@ -44,11 +44,9 @@ core::BoxCount resolve_box(core::Scene& scene) {
       try {
         return core::box_for_side(scene.mixture, L);
       } catch (const core::InputError& e) {
-        std::ostringstream m;
-        m.precision(10);
-        m << "box.L_over_L_vortex = " << given << " (L/sigma12 = " << L << ", L_vortex/sigma12 = "
-          << pr.L_vortex_over_sigma12 << "): " << e.what();
-        throw core::InputError(m.str());
+        throw core::InputError("box.L_over_L_vortex = " + core::format_number(given, 10) + " (L/sigma12 = " +
+                               core::format_number(L, 10) + ", L_vortex/sigma12 = " +
+                               core::format_number(pr.L_vortex_over_sigma12, 10) + "): " + e.what());
       }
     }
   }

@@ -393,6 +393,7 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
   const std::string error = first_stop(res);
   const auto& S = res.summary;
   const auto& r0 = res.runs.front();
+  const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];  // the ensemble's verdict's replicate
   const int s = sc.mixture.species();
   const bool soft = sc.engine.kind == "soft";
   const engine::SoftStats st = r0.soft;
@@ -440,7 +441,6 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
     fig.number("vortex_onset_cpp", onset);
     fig.integer("unstable_replicates", S.unstable);
     fig.integer("judged_replicates", S.judged);
-    const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];
     if (witness.detector) fig.text("vortex_reason", witness.detector->reason);
     fig.integer("vortex_reason_replicate", S.witness);
     fig.number("cluster_onset_cpp", S.earliest_cluster_onset_cpp);
@@ -495,7 +495,6 @@ int run_cmd(const RunArgs& a, std::vector<std::string> kokkos_args) {
       if (std::isfinite(S.earliest_onset_cpp)) std::cout << ", earliest onset at " << fmt(S.earliest_onset_cpp) << " cpp";
       std::cout << " (theory: " << (box.L_over_sigma_ref > th.L_vortex_over_sigma12 ? "unstable" : "stable")
                 << " at L/L_vortex = " << fmt(box.L_over_sigma_ref / th.L_vortex_over_sigma12, 4) << ")\n";
-      const auto& witness = res.runs[static_cast<std::size_t>(S.witness)];
       if (witness.detector)
         std::cout << "  " << (R == 1 ? std::string("verdict")
                                      : "replicate " + std::to_string(S.witness) + " (seed " + std::to_string(witness.seed) + ")")

@@ -21,7 +21,6 @@ namespace granmix::core {
 
 namespace {
 
-
 /// A cell grid for overlap queries. A query for a sphere of diameter d visits the cells within
 /// its reach (d + dmax) / 2 (every sphere it can overlap), r = ceil(reach / w) cells each way.
 /// Cells are dmax / k wide, k = 1, 2 or 3 (at most dmax / dmin), the k of the least expected

@@ -26,7 +26,6 @@ namespace granmix::engine {
 namespace {
 constexpr double kPi = 3.14159265358979323846;
 
-
 MeanError mean_error(const std::vector<double>& v) {
   MeanError m;
   if (v.empty()) return m;
@@ -68,11 +67,9 @@ double records_over(double cpp, double every) { return std::floor(cpp / every) +
 std::string least_interval(double cpp) {
   const double need = cpp / (kMaxRecordsPerRun - 2.0);
   for (int digits = 3; digits <= 17; ++digits) {
-    std::ostringstream o;
-    o.precision(digits);
-    o << need * (1.0 + std::pow(10.0, -digits));
-    const double v = std::stod(o.str());
-    if (records_over(cpp, v) <= kMaxRecordsPerRun && v <= need * 1.001) return o.str();
+    const std::string text = core::format_number(need * (1.0 + std::pow(10.0, -digits)), digits);
+    const double v = std::stod(text);
+    if (records_over(cpp, v) <= kMaxRecordsPerRun && v <= need * 1.001) return text;
   }
   return core::format_number(need);
 }

@@ -233,7 +233,6 @@ inline double round_nearest(double x) {
   constexpr double kMagic = 6755399441055744.0;  // 1.5 x 2^52
   return (x + kMagic) - kMagic;
 }
-
 }  // namespace
 
 class EventEngine::Impl {
@@ -1499,61 +1498,51 @@ class EventEngine::Impl {
 
   double min_gap_impl(bool relative) const {
     double g = std::numeric_limits<double>::infinity();
-    auto gap = [&](std::int32_t i, std::int32_t j, int kx, int ky, int kz) {
-      const double rx = (pos_x(i) - pos_x(j)) - kx * L_;
-      const double ry = (pos_y(i) - pos_y(j)) - ky * L_;
-      const double rz = (pos_z(i) - pos_z(j)) - kz * L_;
-      const double sab = sig_[p_[i].sp * s_ + p_[j].sp];
-      const double d = std::sqrt(rx * rx + ry * ry + rz * rz) - sab;
+    // The gap of i (at xi, yi, zi) and j at image (kx, ky, kz). A pair is skipped without its
+    // square root when its squared distance exceeds (sigma + gap)^2 by more than round-off, so
+    // the smallest gap is the same double as over every pair.
+    auto gap = [&](double xi, double yi, double zi, const double* sig_i, std::int32_t j, int kx, int ky, int kz) {
+      const double rx = (xi - pos_x(j)) - kx * L_;
+      const double ry = (yi - pos_y(j)) - ky * L_;
+      const double rz = (zi - pos_z(j)) - kz * L_;
+      const double sab = sig_i[p_[j].sp];
+      const double d2 = rx * rx + ry * ry + rz * rz;
+      if (std::isfinite(g)) {
+        const double reach = relative ? sab * (1.0 + g) : sab + g;
+        if (reach > 0 && d2 > reach * reach * (1.0 + 1e-12)) return;
+      }
+      const double d = std::sqrt(d2) - sab;
       g = std::min(g, relative ? d / sab : d);
     };
-    if (reference_) {
-      for (std::int32_t i = 0; i < N_; ++i)
-        for (std::int32_t j = i + 1; j < N_; ++j) {
-          const double dx = pos_x(i) - pos_x(j), dy = pos_y(i) - pos_y(j),
-                       dz = pos_z(i) - pos_z(j);
-          gap(i, j, static_cast<int>(std::nearbyint(dx / L_)), static_cast<int>(std::nearbyint(dy / L_)),
-              static_cast<int>(std::nearbyint(dz / L_)));
-        }
-    } else {
+    for (std::int32_t i = 0; i < N_; ++i) {
+      const double xi = pos_x(i), yi = pos_y(i), zi = pos_z(i);
+      const double* sig_i = &sig_[static_cast<std::size_t>(p_[i].sp) * s_];
+      if (reference_) {
+        for (std::int32_t j = i + 1; j < N_; ++j)
+          gap(xi, yi, zi, sig_i, j, static_cast<int>(std::nearbyint((xi - pos_x(j)) / L_)),
+              static_cast<int>(std::nearbyint((yi - pos_y(j)) / L_)), static_cast<int>(std::nearbyint((zi - pos_z(j)) / L_)));
+        continue;
+      }
       // Each pair and image once: from i, the cells of the half of its stencil that follows its own
       // cell in (z, y, x) order, and in its own cell the j > i (a pair's range is within both
       // partners' ranges, so the one whose half holds the other sees it; the offsets d and -d of one
       // pair give the same gap to the bit: (a - b) - kL = -((b - a) + kL) in floating point). The
       // full stencil with j > i took a third of a `granmix run` at N = 32 000 sampling every cpp
-      // (the default), 16 % after this (perf). i's position is computed once, and a pair is skipped
-      // without its square root when its squared distance exceeds (sigma + gap)^2 by more than
-      // round-off, so the smallest gap is the same double as over every pair. (A version reading the
-      // neighbour-cell tables, and one gathering the candidates first, ran no faster: the time is
-      // in the loads of the cell lists and particles.)
-      for (std::int32_t i = 0; i < N_; ++i) {
-        const int r = range_a_[p_[i].sp];
-        const double xi = pos_x(i), yi = pos_y(i), zi = pos_z(i);
-        const double* sig_i = &sig_[static_cast<std::size_t>(p_[i].sp) * s_];
-        auto visit = [&](std::int32_t j, int kx, int ky, int kz) {
-          const double rx = (xi - pos_x(j)) - kx * L_;
-          const double ry = (yi - pos_y(j)) - ky * L_;
-          const double rz = (zi - pos_z(j)) - kz * L_;
-          const double sab = sig_i[p_[j].sp];
-          const double d2 = rx * rx + ry * ry + rz * rz;
-          if (std::isfinite(g)) {
-            const double reach = relative ? sab * (1.0 + g) : sab + g;
-            if (reach > 0 && d2 > reach * reach * (1.0 + 1e-12)) return;
-          }
-          const double d = std::sqrt(d2) - sab;
-          g = std::min(g, relative ? d / sab : d);
-        };
-        const int z_lo[3] = {-r, -r, 1}, z_hi[3] = {r, r, r};
-        const int y_lo[3] = {-r, 1, 0}, y_hi[3] = {r, r, 0};
-        const int x_lo[3] = {1, 0, 0}, x_hi[3] = {r, 0, 0};
-        const int o[3] = {0, 0, 0};
-        for_cells(i, z_lo, z_hi, visit);
-        for_cells(i, y_lo, y_hi, visit);
-        for_cells(i, x_lo, x_hi, visit);
-        for_cells(i, o, o, [&](std::int32_t j, int kx, int ky, int kz) {
-          if (j > i) visit(j, kx, ky, kz);
-        });
-      }
+      // (the default), 16 % after this (perf). (A version reading the neighbour-cell tables, and one
+      // gathering the candidates first, ran no faster: the time is in the loads of the cell lists
+      // and particles.)
+      const int r = range_a_[p_[i].sp];
+      auto visit = [&](std::int32_t j, int kx, int ky, int kz) { gap(xi, yi, zi, sig_i, j, kx, ky, kz); };
+      const int z_lo[3] = {-r, -r, 1}, z_hi[3] = {r, r, r};
+      const int y_lo[3] = {-r, 1, 0}, y_hi[3] = {r, r, 0};
+      const int x_lo[3] = {1, 0, 0}, x_hi[3] = {r, 0, 0};
+      const int o[3] = {0, 0, 0};
+      for_cells(i, z_lo, z_hi, visit);
+      for_cells(i, y_lo, y_hi, visit);
+      for_cells(i, x_lo, x_hi, visit);
+      for_cells(i, o, o, [&](std::int32_t j, int kx, int ky, int kz) {
+        if (j > i) visit(j, kx, ky, kz);
+      });
     }
     return g;
   }
